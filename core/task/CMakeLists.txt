@@ -1,0 +1,1 @@
+target_sources(cocarry_core PRIVATE)

@@ -1,0 +1,1 @@
+target_sources(cocarry_hw PRIVATE robot_files.cpp)
