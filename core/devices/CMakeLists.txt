@@ -1,1 +1,3 @@
-target_sources(cocarry_core PRIVATE)
+add_library(cocarry_core_devices INTERFACE)
+target_include_directories(cocarry_core_devices INTERFACE ${COCARRY_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(cocarry_core INTERFACE cocarry_core_devices)

@@ -1,1 +1,1 @@
-target_sources(cocarry_core PRIVATE chain.cpp)
+cocarry_core_component(kinematics chain.cpp)

@@ -1,1 +1,1 @@
-target_sources(cocarry_core PRIVATE)
+# cocarry_core_component(perception <sources> DEPS ...)

@@ -1,1 +1,5 @@
-cocarry_test(test_kinematics kinematics/test_chain.cpp LIBS cocarry_core LABELS unit)
+add_subdirectory(kinematics)
+add_subdirectory(perception)
+add_subdirectory(control)
+add_subdirectory(people)
+add_subdirectory(task)

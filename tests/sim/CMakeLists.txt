@@ -1,1 +1,2 @@
-# tests for sim/
+add_subdirectory(world)
+add_subdirectory(sensors)

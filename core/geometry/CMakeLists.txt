@@ -1,1 +1,0 @@
-target_sources(cocarry_core PRIVATE)

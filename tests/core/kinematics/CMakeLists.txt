@@ -1,0 +1,1 @@
+cocarry_test(test_kinematics test_chain.cpp LIBS cocarry_core_kinematics LABELS unit)
