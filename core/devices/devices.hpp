@@ -31,10 +31,10 @@ struct CameraIntrinsics {
 
 // A registered RGB-D frame in the camera's optical frame (x right, y down, z forward).
 struct RgbdFrame {
-  double stamp_s = 0;              // device time of exposure
+  double stamp_s = 0;  // device time of exposure
   CameraIntrinsics intrinsics;
-  std::vector<std::uint8_t> rgb;   // width*height*3, row-major, R,G,B
-  std::vector<float> depth_m;      // width*height, metres along z; 0 = no measurement
+  std::vector<std::uint8_t> rgb;  // width*height*3, row-major, R,G,B
+  std::vector<float> depth_m;     // width*height, metres along z; 0 = no measurement
 };
 
 // A planar laser scan in the scanner's frame (x forward, counter-clockwise angles).

@@ -18,8 +18,8 @@ namespace cocarry {
 enum class Side { left = 0, right = 1 };
 
 struct BaseGeometry {
-  double length_m = 0.6;   // footprint along x
-  double width_m = 0.45;   // footprint along y
+  double length_m = 0.6;  // footprint along x
+  double width_m = 0.45;  // footprint along y
   // Steering axes of the four drive pairs in base_link (front-left, front-right,
   // rear-left, rear-right), and the half distance between the two wheels of a pair.
   std::array<Eigen::Vector2d, 4> drive_positions_m{};

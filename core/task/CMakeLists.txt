@@ -1,1 +1,1 @@
-# cocarry_core_component(task <sources> DEPS ...)
+cocarry_core_component(task carry_state_machine.cpp)

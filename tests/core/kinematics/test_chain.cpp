@@ -12,7 +12,8 @@ Chain test_chain() {
   auto add = [&](JointType type, Eigen::Vector3d offset, Eigen::Vector3d axis) {
     ChainJoint j;
     j.type = type;
-    j.T_parent_joint = Eigen::Translation3d(offset) * Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 1, 0).normalized());
+    j.T_parent_joint =
+        Eigen::Translation3d(offset) * Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 1, 0).normalized());
     j.axis = axis.normalized();
     chain.joints.push_back(j);
   };

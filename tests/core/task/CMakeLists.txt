@@ -1,1 +1,1 @@
-# tests for core/task
+cocarry_test(test_carry_state_machine test_carry_state_machine.cpp LIBS cocarry_core_task LABELS unit)

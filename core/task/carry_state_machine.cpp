@@ -1,0 +1,172 @@
+#include "core/task/carry_state_machine.hpp"
+
+namespace cocarry {
+
+const char* to_string(CarryPhase phase) {
+  switch (phase) {
+    case CarryPhase::wait_partner:
+      return "wait_partner";
+    case CarryPhase::approach:
+      return "approach";
+    case CarryPhase::grasp:
+      return "grasp";
+    case CarryPhase::wait_lift:
+      return "wait_lift";
+    case CarryPhase::lift:
+      return "lift";
+    case CarryPhase::follow:
+      return "follow";
+    case CarryPhase::lower:
+      return "lower";
+    case CarryPhase::release:
+      return "release";
+    case CarryPhase::done:
+      return "done";
+    case CarryPhase::regrasp:
+      return "regrasp";
+    case CarryPhase::relocalize:
+      return "relocalize";
+    case CarryPhase::safe_stop:
+      return "safe_stop";
+    case CarryPhase::failed:
+      return "failed";
+  }
+  return "unknown";
+}
+
+bool is_terminal(CarryPhase phase) { return phase == CarryPhase::done || phase == CarryPhase::failed; }
+
+CarryState initial_carry_state(const CarryParams& params, double t_s) {
+  CarryState state;
+  state.phase = params.wait_for_partner ? CarryPhase::wait_partner : CarryPhase::approach;
+  state.phase_start_s = t_s;
+  return state;
+}
+
+namespace {
+
+bool holds_table(CarryPhase phase) {
+  return phase == CarryPhase::wait_lift || phase == CarryPhase::lift || phase == CarryPhase::follow ||
+         phase == CarryPhase::lower;
+}
+
+// Phases whose control needs a current table pose, so a tracking loss interrupts them.
+bool needs_tracking(CarryPhase phase) {
+  return phase == CarryPhase::approach || phase == CarryPhase::grasp || phase == CarryPhase::wait_lift ||
+         phase == CarryPhase::follow || phase == CarryPhase::regrasp;
+}
+
+void enter(CarryState& state, CarryPhase next, double t_s) {
+  state.phase = next;
+  state.phase_start_s = t_s;
+}
+
+void fail(CarryState& state, const char* reason, double t_s) {
+  state.failure = reason;
+  enter(state, CarryPhase::safe_stop, t_s);
+}
+
+}  // namespace
+
+bool step_carry(CarryState& state, const CarryObservations& obs, const CarryParams& params) {
+  const CarryPhase before = state.phase;
+  if (is_terminal(before)) return false;
+  const double in_phase_s = obs.t_s - state.phase_start_s;
+  auto timed_out = [&](double limit_s) { return in_phase_s > limit_s; };
+
+  if (obs.cancel_requested && before != CarryPhase::safe_stop) {
+    state.canceled = true;
+    fail(state, "canceled by the user", obs.t_s);
+    return true;
+  }
+  // Losing the grip while the table is held is checked before tracking: regrasping
+  // realigns to the table anyway.
+  if (holds_table(before) && obs.grip_lost) {
+    if (state.regrasps >= params.max_regrasps) {
+      fail(state, "grip lost too often", obs.t_s);
+    } else {
+      ++state.regrasps;
+      enter(state, CarryPhase::regrasp, obs.t_s);
+    }
+    return true;
+  }
+  if (needs_tracking(before) && obs.tracking_lost) {
+    state.interrupted = before;
+    enter(state, CarryPhase::relocalize, obs.t_s);
+    return true;
+  }
+
+  switch (before) {
+    case CarryPhase::wait_partner:
+      if (obs.partner_ready)
+        enter(state, CarryPhase::approach, obs.t_s);
+      else if (timed_out(params.partner_timeout_s))
+        fail(state, "no partner appeared", obs.t_s);
+      break;
+    case CarryPhase::approach:
+      if (obs.table_tracked && obs.base_aligned)
+        enter(state, CarryPhase::grasp, obs.t_s);
+      else if (timed_out(params.approach_timeout_s))
+        fail(state, "approach pose not reached", obs.t_s);
+      break;
+    case CarryPhase::grasp:
+      if (obs.hands_at_grasp && obs.grippers_closed)
+        enter(state, CarryPhase::wait_lift, obs.t_s);
+      else if (timed_out(params.grasp_timeout_s))
+        fail(state, "grasp not reached", obs.t_s);
+      break;
+    case CarryPhase::wait_lift:
+      if (obs.table_lifted)
+        enter(state, CarryPhase::lift, obs.t_s);
+      else if (timed_out(params.wait_lift_timeout_s))
+        fail(state, "the human never lifted the table", obs.t_s);
+      break;
+    case CarryPhase::lift:
+      if (obs.lift_complete)
+        enter(state, CarryPhase::follow, obs.t_s);
+      else if (timed_out(params.lift_timeout_s))
+        fail(state, "lift not completed", obs.t_s);
+      break;
+    case CarryPhase::follow:
+      if (!obs.table_lifted) enter(state, CarryPhase::lower, obs.t_s);
+      break;
+    case CarryPhase::lower:
+      // The human may have only held the table too low: a lift before the table has
+      // settled resumes the carry instead of releasing it.
+      if (obs.table_lifted)
+        enter(state, CarryPhase::lift, obs.t_s);
+      else if (obs.lower_complete && timed_out(params.settle_s))
+        enter(state, CarryPhase::release, obs.t_s);
+      break;
+    case CarryPhase::release:
+      if (obs.grippers_open)
+        enter(state, CarryPhase::done, obs.t_s);
+      else if (timed_out(params.release_timeout_s))
+        fail(state, "grippers did not open", obs.t_s);
+      break;
+    case CarryPhase::regrasp:
+      if (obs.table_tracked && obs.hands_at_grasp && obs.grippers_closed)
+        enter(state, CarryPhase::wait_lift, obs.t_s);
+      else if (timed_out(params.approach_timeout_s))
+        fail(state, "regrasp failed", obs.t_s);
+      break;
+    case CarryPhase::relocalize:
+      if (obs.table_tracked && !obs.tracking_lost)
+        enter(state, state.interrupted, obs.t_s);
+      else if (timed_out(params.relocalize_timeout_s))
+        fail(state, "table lost and not found again", obs.t_s);
+      break;
+    case CarryPhase::safe_stop:
+      // Safe means: base stopped, table lowered, grippers open; the control side
+      // reports the last two through the same observations as a nominal release.
+      if ((obs.lower_complete && obs.grippers_open) || timed_out(params.release_timeout_s))
+        enter(state, CarryPhase::failed, obs.t_s);
+      break;
+    case CarryPhase::done:
+    case CarryPhase::failed:
+      break;
+  }
+  return state.phase != before;
+}
+
+}  // namespace cocarry

@@ -1,0 +1,86 @@
+#pragma once
+// The carry task's phases and their transitions (seed section VI), as a pure function
+// of the task state and what the robot observed this cycle. No I/O, no clocks of its
+// own: the robot loop feeds it sim or wall time, so the same inputs give the same run.
+//
+// Nominal: wait_partner -> approach -> grasp -> wait_lift -> lift -> follow -> lower
+//          -> release -> done
+// Recovery: lowering too early: lower waits for `settle_s` before releasing; a lift in
+//             that time returns to follow (the human held the table too low, seed VII);
+//           grip lost: regrasp (stop, open, realign, close) -> wait_lift;
+//           tracking lost: relocalize (hold still, global registration) -> the phase it
+//             interrupted;
+//           anything unrecoverable or a timeout: safe_stop (base stopped, table lowered,
+//             grippers opened) -> failed, with a reason.
+
+#include <cstdint>
+#include <string>
+
+namespace cocarry {
+
+enum class CarryPhase : std::uint8_t {
+  wait_partner,
+  approach,
+  grasp,
+  wait_lift,
+  lift,
+  follow,
+  lower,
+  release,
+  done,
+  regrasp,
+  relocalize,
+  safe_stop,
+  failed,
+};
+
+const char* to_string(CarryPhase phase);
+bool is_terminal(CarryPhase phase);
+
+// What the task knows this cycle, all derived from device data by perception and
+// control (never from simulator ground truth).
+struct CarryObservations {
+  double t_s = 0;
+  bool partner_ready = false;     // a confirmed person track stands at the far side of the table
+  bool table_tracked = false;     // the tracker has a valid table pose this cycle
+  bool tracking_lost = false;     // the tracker's verdict: registration failed
+  bool table_lifted = false;      // lift detector state: far end lifted by the human
+  bool base_aligned = false;      // the base reached the approach pose relative to the table
+  bool hands_at_grasp = false;    // the hands reached the grasp points
+  bool grippers_closed = false;   // both grippers closed on the table's border
+  bool grip_lost = false;         // a gripper slipped off or the hands lost the table
+  bool lift_complete = false;     // the trunk reached its carry height
+  bool lower_complete = false;    // the trunk reached its set-down height
+  bool grippers_open = false;     // both grippers report open
+  bool cancel_requested = false;  // user cancel: stop safely
+};
+
+struct CarryParams {
+  bool wait_for_partner = true;      // RoboCup demo: wait until the person appears
+  double partner_timeout_s = 120.0;  // give up waiting for a partner
+  double approach_timeout_s = 60.0;
+  double grasp_timeout_s = 20.0;
+  double wait_lift_timeout_s = 120.0;
+  double lift_timeout_s = 10.0;
+  double settle_s = 1.5;  // table must stay lowered this long before release
+  double release_timeout_s = 10.0;
+  double relocalize_timeout_s = 10.0;
+  int max_regrasps = 3;
+};
+
+struct CarryState {
+  CarryPhase phase = CarryPhase::wait_partner;
+  double phase_start_s = 0;
+  CarryPhase interrupted = CarryPhase::approach;  // where relocalize returns to
+  int regrasps = 0;
+  std::string failure;  // set when the task ends in failed (or is heading there)
+  bool canceled = false;
+};
+
+// Advances the state by one cycle. Returns true when the phase changed.
+bool step_carry(CarryState& state, const CarryObservations& obs, const CarryParams& params);
+
+// The state the task starts in at time t_s.
+CarryState initial_carry_state(const CarryParams& params, double t_s);
+
+}  // namespace cocarry

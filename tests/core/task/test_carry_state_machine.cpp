@@ -1,0 +1,106 @@
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <vector>
+
+#include "core/task/carry_state_machine.hpp"
+
+namespace cocarry {
+namespace {
+
+struct TransitionCase {
+  const char* name;
+  CarryPhase from;
+  std::function<void(CarryObservations&)> observe;
+  double seconds_in_phase;
+  CarryPhase expected;
+};
+
+class CarryTransitions : public ::testing::TestWithParam<TransitionCase> {};
+
+TEST_P(CarryTransitions, FollowsTable) {
+  const TransitionCase& c = GetParam();
+  CarryParams params;
+  CarryState state;
+  state.phase = c.from;
+  state.phase_start_s = 100.0;
+  state.interrupted = CarryPhase::follow;
+  CarryObservations obs;
+  obs.t_s = 100.0 + c.seconds_in_phase;
+  c.observe(obs);
+  const bool changed = step_carry(state, obs, params);
+  EXPECT_EQ(to_string(state.phase), std::string(to_string(c.expected))) << c.name;
+  EXPECT_EQ(changed, c.from != c.expected) << c.name;
+}
+
+using O = CarryObservations;
+const std::vector<TransitionCase> kCases = {
+    {"partner appears", CarryPhase::wait_partner, [](O& o) { o.partner_ready = true; }, 1,
+     CarryPhase::approach},
+    {"no partner yet", CarryPhase::wait_partner, [](O&) {}, 5, CarryPhase::wait_partner},
+    {"no partner ever", CarryPhase::wait_partner, [](O&) {}, 500, CarryPhase::safe_stop},
+    {"aligned to tracked table", CarryPhase::approach, [](O& o) { o.table_tracked = o.base_aligned = true; },
+     3, CarryPhase::grasp},
+    {"aligned but table not tracked", CarryPhase::approach, [](O& o) { o.base_aligned = true; }, 3,
+     CarryPhase::approach},
+    {"approach tracking lost", CarryPhase::approach, [](O& o) { o.tracking_lost = true; }, 3,
+     CarryPhase::relocalize},
+    {"grasped", CarryPhase::grasp, [](O& o) { o.hands_at_grasp = o.grippers_closed = true; }, 2,
+     CarryPhase::wait_lift},
+    {"grippers closed on nothing reachable", CarryPhase::grasp, [](O& o) { o.grippers_closed = true; }, 2,
+     CarryPhase::grasp},
+    {"grasp timeout", CarryPhase::grasp, [](O&) {}, 60, CarryPhase::safe_stop},
+    {"human lifts", CarryPhase::wait_lift, [](O& o) { o.table_lifted = true; }, 4, CarryPhase::lift},
+    {"lift complete", CarryPhase::lift, [](O& o) { o.table_lifted = o.lift_complete = true; }, 2,
+     CarryPhase::follow},
+    {"following", CarryPhase::follow, [](O& o) { o.table_lifted = true; }, 20, CarryPhase::follow},
+    {"human lowers", CarryPhase::follow, [](O&) {}, 20, CarryPhase::lower},
+    {"grip lost while following", CarryPhase::follow, [](O& o) { o.table_lifted = o.grip_lost = true; }, 20,
+     CarryPhase::regrasp},
+    {"lowered but not settled", CarryPhase::lower, [](O& o) { o.lower_complete = true; }, 0.5,
+     CarryPhase::lower},
+    {"lowered and settled", CarryPhase::lower, [](O& o) { o.lower_complete = true; }, 3, CarryPhase::release},
+    {"held too low, lifted again", CarryPhase::lower, [](O& o) { o.table_lifted = true; }, 0.5,
+     CarryPhase::lift},
+    {"released", CarryPhase::release, [](O& o) { o.grippers_open = true; }, 1, CarryPhase::done},
+    {"regrasped", CarryPhase::regrasp,
+     [](O& o) { o.table_tracked = o.hands_at_grasp = o.grippers_closed = true; }, 5, CarryPhase::wait_lift},
+    {"relocalized resumes", CarryPhase::relocalize, [](O& o) { o.table_tracked = true; }, 1,
+     CarryPhase::follow},
+    {"relocalize timeout", CarryPhase::relocalize, [](O&) {}, 30, CarryPhase::safe_stop},
+    {"cancel", CarryPhase::follow, [](O& o) { o.table_lifted = o.cancel_requested = true; }, 1,
+     CarryPhase::safe_stop},
+    {"safe stop reached", CarryPhase::safe_stop, [](O& o) { o.lower_complete = o.grippers_open = true; }, 1,
+     CarryPhase::failed},
+    {"done stays done", CarryPhase::done, [](O& o) { o.grip_lost = o.cancel_requested = true; }, 1,
+     CarryPhase::done},
+};
+
+INSTANTIATE_TEST_SUITE_P(Table, CarryTransitions, ::testing::ValuesIn(kCases));
+
+TEST(CarryStateMachine, RegraspsAreBounded) {
+  CarryParams params;
+  params.max_regrasps = 2;
+  CarryState state = initial_carry_state(params, 0);
+  CarryObservations obs;
+  obs.grip_lost = true;
+  obs.table_lifted = true;
+  for (int i = 0; i < 3; ++i) {
+    state.phase = CarryPhase::follow;
+    step_carry(state, obs, params);
+  }
+  EXPECT_EQ(state.phase, CarryPhase::safe_stop);
+  EXPECT_EQ(state.regrasps, 2);
+  EXPECT_EQ(state.failure, "grip lost too often");
+}
+
+TEST(CarryStateMachine, StartsWithoutPartnerWhenConfigured) {
+  CarryParams params;
+  params.wait_for_partner = false;
+  EXPECT_EQ(initial_carry_state(params, 3.0).phase, CarryPhase::approach);
+  params.wait_for_partner = true;
+  EXPECT_EQ(initial_carry_state(params, 3.0).phase, CarryPhase::wait_partner);
+}
+
+}  // namespace
+}  // namespace cocarry
