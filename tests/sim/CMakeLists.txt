@@ -1,2 +1,3 @@
 add_subdirectory(world)
 add_subdirectory(sensors)
+add_subdirectory(trial)

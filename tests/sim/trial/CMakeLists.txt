@@ -1,0 +1,1 @@
+cocarry_test(test_trial_result test_trial_result.cpp LIBS cocarry_sim_trial LABELS unit)

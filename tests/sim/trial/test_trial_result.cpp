@@ -1,0 +1,68 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim/trial/trial_result.hpp"
+
+namespace cocarry::sim {
+namespace {
+
+TrialResult trial(std::uint64_t seed, double waypoint_s, double goal_s, bool success) {
+  TrialResult t;
+  t.parcours = "parcours1";
+  t.seed = seed;
+  t.success = success;
+  t.waypoint_names = {"waypoint"};
+  t.waypoint_times_s = {waypoint_s};
+  t.goal_time_s = goal_s;
+  t.sim_time_s = 40;
+  t.wall_time_s = 2;
+  t.peak_force_n = 10.0 * seed;
+  t.mean_force_n = 4;
+  return t;
+}
+
+TEST(ExperimentSummary, ReproducesThePapersStatistics) {
+  // Feeding the paper's own parcours 1 durations must give its printed mean and std.
+  const double waypoints[] = {25, 23, 23, 23, 22, 22, 20, 22, 20, 22};
+  const double goals[] = {36, 34, 35, 32, 32, 34, 33, 33, 33, 37};
+  std::vector<TrialResult> trials;
+  for (int i = 0; i < 10; ++i) trials.push_back(trial(i + 1, waypoints[i], goals[i], true));
+  const ExperimentSummary s = summarize_experiment("parcours1", trials);
+  ASSERT_EQ(s.columns.size(), 2u);
+  EXPECT_NEAR(s.columns[0].mean_s, 22.2, 1e-9);
+  EXPECT_NEAR(s.columns[0].std_s, 1.48, 0.005);
+  EXPECT_NEAR(s.columns[1].mean_s, 33.9, 1e-9);
+  EXPECT_NEAR(s.columns[1].std_s, 1.66, 0.005);
+  EXPECT_NEAR(s.columns[1].paper_mean_s, 33.9, 1e-9);
+  EXPECT_EQ(s.successes, 10);
+  EXPECT_DOUBLE_EQ(s.peak_force_max_n, 100.0);
+  EXPECT_DOUBLE_EQ(s.real_time_factor, 20.0);
+}
+
+TEST(ExperimentSummary, UnreachedColumnsAreLeftOutOfTheMean) {
+  std::vector<TrialResult> trials = {trial(1, 20, 30, true), trial(2, 22, kNotReached, false)};
+  const ExperimentSummary s = summarize_experiment("parcours1", trials);
+  EXPECT_EQ(s.successes, 1);
+  EXPECT_DOUBLE_EQ(s.columns[1].mean_s, 30.0);
+  EXPECT_DOUBLE_EQ(s.columns[1].std_s, 0.0);
+  EXPECT_DOUBLE_EQ(s.columns[0].mean_s, 21.0);
+  const std::string table = format_table_one(s);
+  EXPECT_NE(table.find("success 1/2"), std::string::npos) << table;
+  EXPECT_NE(table.find("paper"), std::string::npos) << table;
+}
+
+TEST(ExperimentSummary, OwnParcoursHasNoPaperColumns) {
+  TrialResult t = trial(1, 10, 20, true);
+  t.parcours = "kitchen";
+  t.waypoint_names = {"door", "sink"};
+  t.waypoint_times_s = {5, 10};
+  const ExperimentSummary s = summarize_experiment("kitchen", {t});
+  ASSERT_EQ(s.columns.size(), 3u);
+  EXPECT_EQ(s.columns[0].name, "door");
+  EXPECT_TRUE(s.columns[0].paper_values_s.empty());
+  EXPECT_EQ(format_table_one(s).find("paper"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cocarry::sim
