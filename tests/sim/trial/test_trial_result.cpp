@@ -66,3 +66,28 @@ TEST(ExperimentSummary, OwnParcoursHasNoPaperColumns) {
 
 }  // namespace
 }  // namespace cocarry::sim
+
+#include <nlohmann/json.hpp>
+
+#include "sim/trial/trial_json.hpp"
+
+namespace cocarry::sim {
+namespace {
+
+TEST(TrialJson, UnreachedDurationsAreNull) {
+  TrialResult t;
+  t.parcours = "parcours2";
+  t.waypoint_names = {"waypoint 1", "waypoint 2"};
+  t.waypoint_times_s = {21.5, kNotReached};
+  t.phases = {{"approach", 0.0, 4.0}};
+  const nlohmann::json j = to_json(t);
+  EXPECT_EQ(j["waypoints"][0]["time_s"], 21.5);
+  EXPECT_TRUE(j["waypoints"][1]["time_s"].is_null());
+  EXPECT_TRUE(j["goal_time_s"].is_null());
+  EXPECT_EQ(j["phases"][0]["phase"], "approach");
+  // Parseable by any JSON reader: NaN must never leak into the text.
+  EXPECT_EQ(j.dump().find("nan"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cocarry::sim

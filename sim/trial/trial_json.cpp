@@ -1,0 +1,82 @@
+#include "sim/trial/trial_json.hpp"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+namespace cocarry::sim {
+namespace {
+
+nlohmann::json seconds(double value) {
+  return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json();
+}
+
+nlohmann::json seconds(const std::vector<double>& values) {
+  nlohmann::json out = nlohmann::json::array();
+  for (double v : values) out.push_back(seconds(v));
+  return out;
+}
+
+}  // namespace
+
+nlohmann::json to_json(const TrialResult& r) {
+  nlohmann::json waypoints = nlohmann::json::array();
+  for (std::size_t i = 0; i < r.waypoint_times_s.size(); ++i)
+    waypoints.push_back({{"name", i < r.waypoint_names.size() ? r.waypoint_names[i] : std::to_string(i + 1)},
+                         {"time_s", seconds(r.waypoint_times_s[i])}});
+  nlohmann::json collisions = nlohmann::json::array();
+  for (const CollisionEvent& c : r.collisions)
+    collisions.push_back(
+        {{"t_s", c.t_s}, {"body", c.body}, {"other", c.other}, {"x_m", c.x_m}, {"y_m", c.y_m}});
+  nlohmann::json phases = nlohmann::json::array();
+  for (const PhaseInterval& p : r.phases)
+    phases.push_back({{"phase", p.phase}, {"start_s", p.start_s}, {"end_s", p.end_s}});
+  nlohmann::json leg_errors = nlohmann::json::array();
+  for (double e : r.goal_leg_errors_m) leg_errors.push_back(seconds(e));
+  return {{"parcours", r.parcours},
+          {"seed", r.seed},
+          {"success", r.success},
+          {"failure", r.failure},
+          {"waypoints", waypoints},
+          {"goal_time_s", seconds(r.goal_time_s)},
+          {"goal_leg_errors_m", leg_errors},
+          {"collisions", collisions},
+          {"collision_count", r.collisions.size()},
+          {"peak_force_n", r.peak_force_n},
+          {"mean_force_n", r.mean_force_n},
+          {"hand_grasp_error_m", seconds(r.hand_grasp_error_m)},
+          {"phases", phases},
+          {"sim_time_s", r.sim_time_s},
+          {"wall_time_s", r.wall_time_s},
+          {"real_time_factor", r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0.0},
+          {"tracker",
+           {{"frames", r.tracker.frames},
+            {"lost_frames", r.tracker.lost_frames},
+            {"relocalizations", r.tracker.relocalizations},
+            {"ms_mean", r.tracker.ms_mean},
+            {"ms_p95", r.tracker.ms_p95}}}};
+}
+
+nlohmann::json to_json(const ExperimentSummary& s) {
+  nlohmann::json columns = nlohmann::json::array();
+  for (const DurationColumn& c : s.columns) {
+    nlohmann::json column = {{"name", c.name},
+                             {"values_s", seconds(c.values_s)},
+                             {"mean_s", seconds(c.mean_s)},
+                             {"std_s", seconds(c.std_s)}};
+    if (!c.paper_values_s.empty())
+      column["paper"] = {
+          {"values_s", c.paper_values_s}, {"mean_s", c.paper_mean_s}, {"std_s", c.paper_std_s}};
+    columns.push_back(column);
+  }
+  return {{"parcours", s.parcours},
+          {"trials", s.trials},
+          {"successes", s.successes},
+          {"success_rate", s.trials > 0 ? static_cast<double>(s.successes) / s.trials : 0.0},
+          {"seeds", s.seeds},
+          {"columns", columns},
+          {"peak_force_max_n", s.peak_force_max_n},
+          {"mean_force_mean_n", s.mean_force_mean_n},
+          {"real_time_factor", s.real_time_factor}};
+}
+
+}  // namespace cocarry::sim
