@@ -59,6 +59,7 @@ bool needs_tracking(CarryPhase phase) {
 void enter(CarryState& state, CarryPhase next, double t_s) {
   state.phase = next;
   state.phase_start_s = t_s;
+  state.lowered_since_s = -1;
 }
 
 void fail(CarryState& state, const char* reason, double t_s) {
@@ -133,10 +134,12 @@ bool step_carry(CarryState& state, const CarryObservations& obs, const CarryPara
     case CarryPhase::lower:
       // The human may have only held the table too low: a lift before the table has
       // settled resumes the carry instead of releasing it.
-      if (obs.table_lifted)
+      if (obs.table_lifted) {
         enter(state, CarryPhase::lift, obs.t_s);
-      else if (obs.lower_complete && timed_out(params.settle_s))
-        enter(state, CarryPhase::release, obs.t_s);
+      } else if (obs.lower_complete) {
+        if (state.lowered_since_s < 0) state.lowered_since_s = obs.t_s;
+        if (obs.t_s - state.lowered_since_s >= params.settle_s) enter(state, CarryPhase::release, obs.t_s);
+      }
       break;
     case CarryPhase::release:
       if (obs.grippers_open)

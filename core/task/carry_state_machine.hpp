@@ -5,7 +5,7 @@
 //
 // Nominal: wait_partner -> approach -> grasp -> wait_lift -> lift -> follow -> lower
 //          -> release -> done
-// Recovery: lowering too early: lower waits for `settle_s` before releasing; a lift in
+// Recovery: lowering too early: lower waits `settle_s` after setting down; a lift in
 //             that time returns to follow (the human held the table too low, seed VII);
 //           grip lost: regrasp (stop, open, realign, close) -> wait_lift;
 //           tracking lost: relocalize (hold still, global registration) -> the phase it
@@ -73,7 +73,8 @@ struct CarryState {
   double phase_start_s = 0;
   CarryPhase interrupted = CarryPhase::approach;  // where relocalize returns to
   int regrasps = 0;
-  std::string failure;  // set when the task ends in failed (or is heading there)
+  double lowered_since_s = -1;  // when the robot's end was set down in `lower` (-1: not yet)
+  std::string failure;          // set when the task ends in failed (or is heading there)
   bool canceled = false;
 };
 

@@ -59,7 +59,6 @@ const std::vector<TransitionCase> kCases = {
      CarryPhase::regrasp},
     {"lowered but not settled", CarryPhase::lower, [](O& o) { o.lower_complete = true; }, 0.5,
      CarryPhase::lower},
-    {"lowered and settled", CarryPhase::lower, [](O& o) { o.lower_complete = true; }, 3, CarryPhase::release},
     {"held too low, lifted again", CarryPhase::lower, [](O& o) { o.table_lifted = true; }, 0.5,
      CarryPhase::lift},
     {"released", CarryPhase::release, [](O& o) { o.grippers_open = true; }, 1, CarryPhase::done},
@@ -92,6 +91,39 @@ TEST(CarryStateMachine, RegraspsAreBounded) {
   EXPECT_EQ(state.phase, CarryPhase::safe_stop);
   EXPECT_EQ(state.regrasps, 2);
   EXPECT_EQ(state.failure, "grip lost too often");
+}
+
+TEST(CarryStateMachine, ReleasesOnlyAfterTheTableSettledDown) {
+  CarryParams params;
+  params.settle_s = 2.0;
+  CarryState state;
+  state.phase = CarryPhase::lower;
+  state.phase_start_s = 0;
+  CarryObservations obs;
+  // Lowering the robot's end takes a while; the settle time counts from its end.
+  for (double t = 0; t < 10.0; t += 0.1) {
+    obs.t_s = t;
+    obs.lower_complete = t >= 3.0;
+    step_carry(state, obs, params);
+    if (state.phase == CarryPhase::release) break;
+  }
+  EXPECT_EQ(state.phase, CarryPhase::release);
+  EXPECT_NEAR(state.phase_start_s, 5.0, 0.11);
+}
+
+TEST(CarryStateMachine, LiftDuringSettleResumesTheCarry) {
+  CarryParams params;
+  CarryState state;
+  state.phase = CarryPhase::lower;
+  CarryObservations obs;
+  obs.lower_complete = true;
+  obs.t_s = 1.0;
+  step_carry(state, obs, params);
+  obs.t_s = 1.0 + 0.5 * params.settle_s;
+  obs.table_lifted = true;
+  step_carry(state, obs, params);
+  EXPECT_EQ(state.phase, CarryPhase::lift);
+  EXPECT_LT(state.lowered_since_s, 0.0);
 }
 
 TEST(CarryStateMachine, StartsWithoutPartnerWhenConfigured) {
