@@ -1,0 +1,284 @@
+#include "sim/world/parcours.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "sim/world/builtin_parcours.hpp"
+
+namespace cocarry::sim {
+namespace {
+
+using Json = nlohmann::json;
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) {
+  throw ParcoursError(path + ": " + what);
+}
+
+std::string show(const Json& j) {
+  std::string s = j.dump();
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  return s;
+}
+
+std::string show(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+// Field access with the JSON path kept for error messages.
+class Node {
+ public:
+  Node(const Json& j, std::string path) : j_(j), path_(std::move(path)) {}
+  const std::string& path() const { return path_; }
+  const Json& json() const { return j_; }
+
+  void expect_object(std::initializer_list<const char*> allowed) const {
+    if (!j_.is_object()) fail(path_, "must be an object, got " + show(j_));
+    std::set<std::string> ok(allowed.begin(), allowed.end());
+    for (auto it = j_.begin(); it != j_.end(); ++it)
+      if (!ok.count(it.key())) fail(path_ + "." + it.key(), "unknown field");
+  }
+  bool has(const char* key) const { return j_.contains(key); }
+  Node at(const char* key) const {
+    if (!j_.contains(key)) fail(path_ + "." + key, "missing required field");
+    return Node(j_.at(key), path_ + "." + key);
+  }
+  Node at(std::size_t i) const { return Node(j_.at(i), path_ + "[" + std::to_string(i) + "]"); }
+  std::size_t array_size() const {
+    if (!j_.is_array()) fail(path_, "must be an array, got " + show(j_));
+    return j_.size();
+  }
+  double number() const {
+    if (!j_.is_number()) fail(path_, "must be a number, got " + show(j_));
+    const double v = j_.get<double>();
+    if (!std::isfinite(v)) fail(path_, "must be finite, got " + show(v));
+    return v;
+  }
+  double positive() const {
+    const double v = number();
+    if (!(v > 0)) fail(path_, "must be > 0, got " + show(v));
+    return v;
+  }
+  int index() const {
+    if (!j_.is_number_integer()) fail(path_, "must be an integer, got " + show(j_));
+    return j_.get<int>();
+  }
+  std::string string() const {
+    if (!j_.is_string()) fail(path_, "must be a string, got " + show(j_));
+    return j_.get<std::string>();
+  }
+  Eigen::Vector2d point() const {
+    if (!j_.is_array() || j_.size() != 2) fail(path_, "must be a point [x, y] in metres, got " + show(j_));
+    return {at(std::size_t{0}).number(), at(std::size_t{1}).number()};
+  }
+  double number_or(const char* key, double fallback) const { return has(key) ? at(key).number() : fallback; }
+  double positive_or(const char* key, double fallback) const {
+    return has(key) ? at(key).positive() : fallback;
+  }
+
+ private:
+  const Json& j_;
+  std::string path_;
+};
+
+constexpr double kDegToRad = M_PI / 180.0;
+
+Pose2 read_pose(const Node& n) {
+  n.expect_object({"x", "y", "yaw_deg"});
+  return {n.at("x").number(), n.at("y").number(), n.number_or("yaw_deg", 0.0) * kDegToRad};
+}
+
+void read_walls(const Node& n, Parcours& p) {
+  const std::size_t count = n.array_size();
+  for (std::size_t i = 0; i < count; ++i) {
+    const Node w = n.at(i);
+    w.expect_object({"from", "to", "polygon", "closed", "thickness", "height"});
+    const double thickness = w.positive_or("thickness", 0.1);
+    const double height = w.positive_or("height", 1.0);
+    std::vector<Eigen::Vector2d> pts;
+    if (w.has("polygon")) {
+      if (w.has("from") || w.has("to")) fail(w.path(), "give either from/to or polygon, not both");
+      const Node poly = w.at("polygon");
+      const std::size_t m = poly.array_size();
+      if (m < 2) fail(poly.path(), "must have at least 2 points, got " + std::to_string(m));
+      for (std::size_t k = 0; k < m; ++k) pts.push_back(poly.at(k).point());
+      bool closed = false;
+      if (w.has("closed")) {
+        if (!w.at("closed").json().is_boolean()) fail(w.path() + ".closed", "must be true or false");
+        closed = w.at("closed").json().get<bool>();
+      }
+      if (closed) pts.push_back(pts.front());
+    } else {
+      pts = {w.at("from").point(), w.at("to").point()};
+    }
+    for (std::size_t k = 0; k + 1 < pts.size(); ++k) {
+      if ((pts[k + 1] - pts[k]).norm() < 1e-6)
+        fail(w.path(), "has a zero-length segment at point " + std::to_string(k));
+      p.walls.push_back({pts[k], pts[k + 1], thickness, height});
+    }
+  }
+}
+
+Parcours parse(const Json& root) {
+  Parcours p;
+  const Node n(root, "parcours");
+  n.expect_object({"name", "description", "walls", "obstacles", "gates", "waypoints", "route", "goal",
+                   "table_start", "robot_start", "human_start", "human"});
+  p.name = n.at("name").string();
+  if (p.name.empty()) fail("parcours.name", "must not be empty");
+  if (n.has("description")) p.description = n.at("description").string();
+  if (n.has("walls")) read_walls(n.at("walls"), p);
+
+  if (n.has("obstacles")) {
+    const Node obs = n.at("obstacles");
+    for (std::size_t i = 0; i < obs.array_size(); ++i) {
+      const Node o = obs.at(i);
+      o.expect_object({"x", "y", "radius", "height"});
+      p.obstacles.push_back({{o.at("x").number(), o.at("y").number()},
+                             o.at("radius").positive(),
+                             o.positive_or("height", 0.8)});
+    }
+  }
+  if (n.has("gates")) {
+    const Node gates = n.at("gates");
+    for (std::size_t i = 0; i < gates.array_size(); ++i) {
+      const Node g = gates.at(i);
+      g.expect_object({"name", "between"});
+      const Node between = g.at("between");
+      if (between.array_size() != 2) fail(between.path(), "must list two obstacle indices");
+      Gate gate;
+      gate.name = g.has("name") ? g.at("name").string() : "gate " + std::to_string(i + 1);
+      gate.obstacle_a = between.at(std::size_t{0}).index();
+      gate.obstacle_b = between.at(std::size_t{1}).index();
+      const int n_obs = static_cast<int>(p.obstacles.size());
+      for (int k : {0, 1}) {
+        const int idx = k == 0 ? gate.obstacle_a : gate.obstacle_b;
+        if (idx < 0 || idx >= n_obs)
+          fail(between.path() + "[" + std::to_string(k) + "]", "must index parcours.obstacles (0.." +
+                                                                   std::to_string(n_obs - 1) + "), got " +
+                                                                   std::to_string(idx));
+      }
+      if (gate.obstacle_a == gate.obstacle_b) fail(between.path(), "must name two different obstacles");
+      const Obstacle& a = p.obstacles[gate.obstacle_a];
+      const Obstacle& b = p.obstacles[gate.obstacle_b];
+      gate.width_m = (a.center_m - b.center_m).norm() - a.radius_m - b.radius_m;
+      if (!(gate.width_m > 0)) fail(between.path(), "obstacles overlap, gate width " + show(gate.width_m));
+      p.gates.push_back(gate);
+    }
+  }
+  {
+    const Node wps = n.at("waypoints");
+    for (std::size_t i = 0; i < wps.array_size(); ++i) {
+      const Node w = wps.at(i);
+      w.expect_object({"name", "x", "y", "radius"});
+      Waypoint wp;
+      wp.name = w.has("name") ? w.at("name").string() : "waypoint " + std::to_string(i + 1);
+      wp.position_m = {w.at("x").number(), w.at("y").number()};
+      wp.radius_m = w.positive_or("radius", 0.5);
+      p.waypoints.push_back(wp);
+    }
+  }
+  {
+    const Node g = n.at("goal");
+    g.expect_object({"table", "tolerance"});
+    p.goal.table = read_pose(g.at("table"));
+    p.goal.tolerance_m = g.positive_or("tolerance", 0.2);
+  }
+  p.table_start = read_pose(n.at("table_start"));
+  p.robot_start = read_pose(n.at("robot_start"));
+  p.human_start = read_pose(n.at("human_start"));
+  if (n.has("human")) {
+    const Node h = n.at("human");
+    h.expect_object({"speed", "turn_rate_deg_s"});
+    p.human_speed_m_s = h.positive_or("speed", p.human_speed_m_s);
+    if (p.human_speed_m_s > 2.0)
+      fail(h.path() + ".speed", "must be <= 2 m/s, got " + show(p.human_speed_m_s));
+    p.human_turn_rate_rad_s =
+        h.positive_or("turn_rate_deg_s", p.human_turn_rate_rad_s / kDegToRad) * kDegToRad;
+  }
+
+  // Route: explicit via points, or straight through the waypoints. Start and goal are
+  // always the table's start and goal positions.
+  p.route_m.push_back({p.table_start.x_m, p.table_start.y_m});
+  if (n.has("route")) {
+    const Node r = n.at("route");
+    for (std::size_t i = 0; i < r.array_size(); ++i) p.route_m.push_back(r.at(i).point());
+  } else {
+    for (const Waypoint& w : p.waypoints) p.route_m.push_back(w.position_m);
+  }
+  p.route_m.push_back({p.goal.table.x_m, p.goal.table.y_m});
+  // Drop repeated points so every route segment has a direction.
+  std::vector<Eigen::Vector2d> route;
+  for (const auto& q : p.route_m)
+    if (route.empty() || (q - route.back()).norm() > 1e-6) route.push_back(q);
+  p.route_m = route;
+  if (p.route_m.size() < 2) fail("parcours.goal.table", "must differ from parcours.table_start");
+  return p;
+}
+
+}  // namespace
+
+Parcours parse_parcours(std::string_view json_text, std::string_view source) {
+  Json root;
+  try {
+    root = Json::parse(json_text.begin(), json_text.end());
+  } catch (const Json::parse_error& e) {
+    throw ParcoursError(std::string(source) + ": not valid JSON: " + e.what());
+  }
+  try {
+    return parse(root);
+  } catch (const Json::exception& e) {
+    throw ParcoursError(std::string(source) + ": " + e.what());
+  }
+}
+
+Parcours load_parcours_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ParcoursError("cannot read parcours file '" + path.string() + "'");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_parcours(ss.str(), path.string());
+}
+
+std::vector<std::string> builtin_parcours_names() {
+  std::vector<std::string> names;
+  for (const auto& entry : kBuiltinParcours) names.emplace_back(entry.name);
+  return names;
+}
+
+std::string_view builtin_parcours_json(std::string_view name) {
+  for (const auto& entry : kBuiltinParcours)
+    if (entry.name == name) return entry.json;
+  std::string known;
+  for (const auto& entry : kBuiltinParcours) known += (known.empty() ? "" : ", ") + std::string(entry.name);
+  throw ParcoursError("unknown parcours '" + std::string(name) + "' (built in: " + known + ")");
+}
+
+Parcours load_builtin_parcours(std::string_view name) {
+  return parse_parcours(builtin_parcours_json(name), std::string(name));
+}
+
+Parcours load_parcours(std::string_view name_or_path) {
+  for (const auto& entry : kBuiltinParcours)
+    if (entry.name == name_or_path) return load_builtin_parcours(name_or_path);
+  return load_parcours_file(std::filesystem::path(std::string(name_or_path)));
+}
+
+std::array<Eigen::Vector2d, 4> table_leg_positions(const Pose2& table, double length_m, double width_m,
+                                                   double leg_inset_m) {
+  const double hx = 0.5 * length_m - leg_inset_m, hy = 0.5 * width_m - leg_inset_m;
+  const double c = std::cos(table.yaw_rad), s = std::sin(table.yaw_rad);
+  std::array<Eigen::Vector2d, 4> legs;
+  const double sx[4] = {-1, -1, 1, 1}, sy[4] = {-1, 1, -1, 1};
+  for (int i = 0; i < 4; ++i) {
+    const double lx = sx[i] * hx, ly = sy[i] * hy;
+    legs[i] = {table.x_m + c * lx - s * ly, table.y_m + s * lx + c * ly};
+  }
+  return legs;
+}
+
+}  // namespace cocarry::sim

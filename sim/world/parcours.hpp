@@ -1,0 +1,102 @@
+#pragma once
+// A parcours: the floor plan of one carry trial (walls, obstacle disks, gates), the
+// route the human guide leads along, the waypoints and goal that scoring measures, and
+// the start poses of table, robot and human. Read from JSON (schema in
+// sim/parcours/README.md); every field is validated at load time and an error names the
+// offending field and value, e.g. `parcours.obstacles[2].radius: must be > 0, got -1`.
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace cocarry::sim {
+
+// Thrown for malformed or invalid parcours descriptions (configuration time only).
+class ParcoursError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Planar pose on the floor: position in metres, yaw in radians (counter-clockwise).
+struct Pose2 {
+  double x_m = 0, y_m = 0, yaw_rad = 0;
+};
+
+struct Wall {
+  Eigen::Vector2d a_m = Eigen::Vector2d::Zero();
+  Eigen::Vector2d b_m = Eigen::Vector2d::Zero();
+  double thickness_m = 0.1;
+  double height_m = 1.0;
+};
+
+struct Obstacle {
+  Eigen::Vector2d center_m = Eigen::Vector2d::Zero();
+  double radius_m = 0.2;
+  double height_m = 0.8;
+};
+
+// A gate: the opening between two obstacles (indices into obstacles); informational
+// (drawn, reported), its width is the free distance between the two disks.
+struct Gate {
+  std::string name;
+  int obstacle_a = 0, obstacle_b = 0;
+  double width_m = 0;  // computed at load time
+};
+
+// A measurement point: reached when the table centre comes within radius_m.
+struct Waypoint {
+  std::string name;
+  Eigen::Vector2d position_m = Eigen::Vector2d::Zero();
+  double radius_m = 0.5;
+};
+
+struct Goal {
+  Pose2 table;               // table centre and yaw when lowered at the goal
+  double tolerance_m = 0.2;  // every leg within this distance of its goal position
+};
+
+struct Parcours {
+  std::string name;
+  std::string description;
+  std::vector<Wall> walls;
+  std::vector<Obstacle> obstacles;
+  std::vector<Gate> gates;
+  std::vector<Waypoint> waypoints;
+  // Route of the table centre that the human leads along, from the table start to the
+  // goal (start and goal included). The human turns the table in place at each vertex.
+  std::vector<Eigen::Vector2d> route_m;
+  Goal goal;
+  Pose2 table_start;
+  Pose2 robot_start;
+  Pose2 human_start;
+  double human_speed_m_s = 0.35;                       // cruise speed of the table centre along the route
+  double human_turn_rate_rad_s = 20.0 * M_PI / 180.0;  // yaw rate when turning in place
+};
+
+// Parses and validates; `source` names the input in error messages.
+// Throws ParcoursError.
+Parcours parse_parcours(std::string_view json_text, std::string_view source = "parcours");
+
+// Reads a file and parses it. Throws ParcoursError (also when the file is unreadable).
+Parcours load_parcours_file(const std::filesystem::path& path);
+
+// Shipped parcours compiled into the binary ("parcours1", "parcours2").
+std::vector<std::string> builtin_parcours_names();
+// The compiled-in JSON text; throws ParcoursError for an unknown name.
+std::string_view builtin_parcours_json(std::string_view name);
+Parcours load_builtin_parcours(std::string_view name);
+
+// A built-in name, or else a path to a JSON file.
+Parcours load_parcours(std::string_view name_or_path);
+
+// Goal positions of the four legs (order -x-y, -x+y, +x-y, +x+y in the table frame) for
+// a table of the given size whose legs sit at leg_inset_m from the top's corners.
+std::array<Eigen::Vector2d, 4> table_leg_positions(const Pose2& table, double length_m, double width_m,
+                                                   double leg_inset_m);
+
+}  // namespace cocarry::sim

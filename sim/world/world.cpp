@@ -1,0 +1,663 @@
+#include "sim/world/world.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <Eigen/Dense>
+
+namespace cocarry::sim {
+namespace {
+
+constexpr int kBodies = 3;  // robot, table, human
+const char* const kBodyNames[kBodies] = {"robot", "table", "human"};
+
+using Vec7 = Eigen::Matrix<double, kArmDof, 1>;
+
+Eigen::Isometry3d joint_motion(const ChainJoint& j, double q) {
+  Eigen::Isometry3d M = Eigen::Isometry3d::Identity();
+  if (j.type == JointType::revolute)
+    M.linear() = Eigen::AngleAxisd(q, j.axis).toRotationMatrix();
+  else
+    M.translation() = j.axis * q;
+  return M;
+}
+
+// 2-D geometry for collision checks.
+struct Box2 {
+  Eigen::Vector2d center;
+  double yaw, half_x, half_y;
+};
+
+Eigen::Vector2d to_box(const Box2& b, const Eigen::Vector2d& p) {
+  const double c = std::cos(b.yaw), s = std::sin(b.yaw);
+  const Eigen::Vector2d d = p - b.center;
+  return {c * d.x() + s * d.y(), -s * d.x() + c * d.y()};
+}
+
+double point_box_distance(const Box2& b, const Eigen::Vector2d& p_box) {
+  const double dx = std::max(std::abs(p_box.x()) - b.half_x, 0.0);
+  const double dy = std::max(std::abs(p_box.y()) - b.half_y, 0.0);
+  return std::hypot(dx, dy);
+}
+
+double point_segment_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+  return (a + t * ab - p).norm();
+}
+
+// Distance between a segment and a box (0 when they intersect).
+double segment_box_distance(const Box2& b, const Eigen::Vector2d& a_world, const Eigen::Vector2d& b_world) {
+  const Eigen::Vector2d a = to_box(b, a_world), e = to_box(b, b_world);
+  // Liang-Barsky clip of the segment against the box.
+  double t0 = 0, t1 = 1;
+  const Eigen::Vector2d d = e - a;
+  bool hit = true;
+  const double p[4] = {-d.x(), d.x(), -d.y(), d.y()};
+  const double q[4] = {a.x() + b.half_x, b.half_x - a.x(), a.y() + b.half_y, b.half_y - a.y()};
+  for (int k = 0; k < 4 && hit; ++k) {
+    if (std::abs(p[k]) < 1e-15) {
+      if (q[k] < 0) hit = false;
+    } else {
+      const double r = q[k] / p[k];
+      if (p[k] < 0)
+        t0 = std::max(t0, r);
+      else
+        t1 = std::min(t1, r);
+      if (t0 > t1) hit = false;
+    }
+  }
+  if (hit) return 0;
+  double best = std::min(point_box_distance(b, a), point_box_distance(b, e));
+  for (double sx : {-1.0, 1.0})
+    for (double sy : {-1.0, 1.0})
+      best = std::min(best, point_segment_distance({sx * b.half_x, sy * b.half_y}, a, e));
+  return best;
+}
+
+Shape to_shape(const hw::LinkVisual& v) {
+  Shape s;
+  s.kind = v.geometry == hw::VisualGeometry::box        ? ShapeKind::box
+           : v.geometry == hw::VisualGeometry::cylinder ? ShapeKind::cylinder
+                                                        : ShapeKind::sphere;
+  s.size_m = v.size_m;
+  return s;
+}
+
+Rgb to_rgb(const std::array<double, 4>& rgba) {
+  auto c = [](double v) { return static_cast<std::uint8_t>(std::clamp(v, 0.0, 1.0) * 255.0 + 0.5); };
+  return {c(rgba[0]), c(rgba[1]), c(rgba[2])};
+}
+
+// Damped least-squares position IK (set-up only, not the control loop).
+Vec7 solve_position_ik(const Chain& chain, const Eigen::Vector3d& target_torso, Vec7 q) {
+  Jacobian6 J(6, chain.dof());
+  for (int it = 0; it < 500; ++it) {
+    const Eigen::Isometry3d T = jacobian(chain, q, J);
+    const Eigen::Vector3d e = target_torso - T.translation();
+    if (e.norm() < 1e-6) break;
+    const Eigen::Matrix<double, 3, Eigen::Dynamic> Jp = J.topRows<3>();
+    const Eigen::Matrix3d A = Jp * Jp.transpose() + 1e-4 * Eigen::Matrix3d::Identity();
+    Vec7 dq = Jp.transpose() * A.ldlt().solve(e);
+    q += 0.5 * dq;
+    for (int i = 0; i < chain.dof(); ++i)
+      q[i] = std::clamp(q[i], chain.joints[i].lower, chain.joints[i].upper);
+  }
+  return q;
+}
+
+// A relaxed arm pose with the hands in front of the body at about waist height.
+Vec7 home_pose(Side side) {
+  const double m = side == Side::left ? 1.0 : -1.0;
+  Vec7 q;
+  q << -0.4, 0.1 * m, 0.0, -1.2, 0.0, 0.0, 0.0;
+  return q;
+}
+
+}  // namespace
+
+std::array<ServoParams, kArmDof> WorldParams::default_arm_servos() {
+  std::array<ServoParams, kArmDof> s{};
+  const double inertia[kArmDof] = {0.08, 0.08, 0.04, 0.05, 0.02, 0.02, 0.02};
+  for (int i = 0; i < kArmDof; ++i) s[i].inertia_kg_m2 = inertia[i];
+  return s;
+}
+
+void WorldParams::validate() const {
+  auto check = [](bool ok, const std::string& field, double value) {
+    if (!ok) throw std::invalid_argument("WorldParams." + field + ": invalid value " + std::to_string(value));
+  };
+  check(physics_rate_hz >= 500.0 && physics_rate_hz <= 100000.0, "physics_rate_hz (500..100000)",
+        physics_rate_hz);
+  check(collision_rate_hz > 0 && collision_rate_hz <= physics_rate_hz, "collision_rate_hz",
+        collision_rate_hz);
+  check(table.mass_kg > 0, "table.mass_kg", table.mass_kg);
+  check(table.length_m > 0 && table.width_m > 0 && table.height_m > table.top_thickness_m, "table.height_m",
+        table.height_m);
+  check(robot_grip.max_force_n > 0, "robot_grip.max_force_n", robot_grip.max_force_n);
+  check(robot_grip.stiffness_n_m > 0, "robot_grip.stiffness_n_m", robot_grip.stiffness_n_m);
+  check(human.speed_scale > 0, "human.speed_scale", human.speed_scale);
+  check(human.stop_force_n > human.comfort_force_n, "human.stop_force_n (> comfort_force_n)",
+        human.stop_force_n);
+  check(gripper_close_time_s > 0, "gripper_close_time_s", gripper_close_time_s);
+  for (int i = 0; i < kArmDof; ++i)
+    check(arm_servos[i].inertia_kg_m2 > 0, "arm_servos[" + std::to_string(i) + "].inertia_kg_m2",
+          arm_servos[i].inertia_kg_m2);
+}
+
+World::World(const Parcours& parcours, const hw::RobotDescription& robot, const WorldParams& params)
+    : parcours_(parcours),
+      robot_(robot),
+      params_((params.validate(), params)),
+      clock_(1.0 / params.physics_rate_hz),
+      base_(robot.model.base, params.base, params.seed ^ 0x9e3779b97f4a7c15ull),
+      table_(params.table),
+      grasp_points_(nominal_grasp_points(params.table)),
+      human_(parcours, params.human, grasp_points_.human, params.table.height_m),
+      left_arm_dev_(*this, Side::left),
+      right_arm_dev_(*this, Side::right),
+      left_gripper_dev_(*this, Side::left),
+      right_gripper_dev_(*this, Side::right),
+      trunk_dev_(trunk_),
+      torso_dev_(torso_yaw_),
+      pan_dev_(head_pan_),
+      tilt_dev_(head_tilt_),
+      base_dev_(*this) {
+  const RobotModel& m = robot_.model;
+  human_grip_params_.max_force_n = 1e9;  // the human's hands do not slip; their force is bounded instead
+  table_.reset(parcours.table_start.x_m, parcours.table_start.y_m, parcours.table_start.yaw_rad);
+  base_.reset(parcours.robot_start.x_m, parcours.robot_start.y_m, parcours.robot_start.yaw_rad);
+
+  trunk_ = {0.2, 0, 0.2, m.trunk_min_m, m.trunk_max_m, params.trunk_speed_m_s, 10.0};
+  torso_yaw_ = {0, 0, 0, m.torso_yaw_min_rad, m.torso_yaw_max_rad, 1.0, 10.0};
+  head_pan_ = {0,   0, 0, m.head.joints[0].lower, m.head.joints[0].upper, m.head.joints[0].velocity_limit,
+               20.0};
+  head_tilt_ = {0.5, 0, 0.5, m.head.joints[1].lower, m.head.joints[1].upper, m.head.joints[1].velocity_limit,
+                20.0};
+
+  for (Side side : {Side::left, Side::right}) {
+    const int s = static_cast<int>(side);
+    const Chain& chain = m.arm(side);
+    const Vec7 q = home_pose(side);
+    for (int i = 0; i < kArmDof; ++i) {
+      ServoJoint& j = arms_[s].joints[i];
+      j.q = j.goal = std::clamp(q[i], chain.joints[i].lower, chain.joints[i].upper);
+      j.lower = chain.joints[i].lower;
+      j.upper = chain.joints[i].upper;
+      j.torque_limit = chain.joints[i].effort_limit;
+    }
+    arms_[s].params = params.arm_servos;
+    arm_kinematics_[s] = ArmKinematics(chain);
+  }
+  for (int h = 0; h < 2; ++h) grips_[2 + h].attach(grasp_points_.human[h]);
+  if (params.start_grasped) place_robot_at_grasp_pose();
+
+  devices_.left_arm = &left_arm_dev_;
+  devices_.right_arm = &right_arm_dev_;
+  devices_.left_gripper = &left_gripper_dev_;
+  devices_.right_gripper = &right_gripper_dev_;
+  devices_.trunk_lift = &trunk_dev_;
+  devices_.torso_yaw = &torso_dev_;
+  devices_.head_pan = &pan_dev_;
+  devices_.head_tilt = &tilt_dev_;
+  devices_.base = &base_dev_;
+
+  in_contact_.assign(kBodies * (parcours.walls.size() + parcours.obstacles.size()), 0);
+  collision_every_steps_ =
+      std::max<std::int64_t>(1, std::llround(params.physics_rate_hz / params.collision_rate_hz));
+  score_.waypoint_times_s.assign(parcours.waypoints.size(), -1.0);
+  score_.collisions.reserve(256);
+  update_hands();
+}
+
+void World::place_robot_at_grasp_pose() {
+  const RobotModel& m = robot_.model;
+  const Pose2& t = parcours_.table_start;
+  const double back = 0.5 * params_.table.length_m + params_.grasp_standoff_m;
+  base_.reset(t.x_m - back * std::cos(t.yaw_rad), t.y_m - back * std::sin(t.yaw_rad), t.yaw_rad);
+  // Trunk so that the shoulders are 0.3 m above the grasp points.
+  const Eigen::Vector3d shoulder = m.left_arm.joints[0].T_parent_joint.translation();
+  const double grasp_z = params_.table.height_m + grasp_points_.robot[0].z();
+  trunk_.position = trunk_.goal = std::clamp(grasp_z + 0.3 - m.T_base_trunk0.translation().z() - shoulder.z(),
+                                             m.trunk_min_m, m.trunk_max_m);
+  const Eigen::Isometry3d T_torso_world = T_world_torso().inverse();
+  const Eigen::Isometry3d T_world_table = table_.T_world_table();
+  for (Side side : {Side::left, Side::right}) {
+    const int s = static_cast<int>(side);
+    const Eigen::Vector3d target = T_torso_world * (T_world_table * grasp_points_.robot[s]);
+    const Vec7 q = solve_position_ik(m.arm(side), target, home_pose(side));
+    for (int i = 0; i < kArmDof; ++i) arms_[s].joints[i].q = arms_[s].joints[i].goal = q[i];
+    gripper_closed_[s] = true;
+  }
+  update_hands();
+  for (int s = 0; s < 2; ++s) {
+    const Eigen::Vector3d anchor = T_world_table.inverse() * hands_[s].T_world_hand.translation();
+    grips_[s].attach(anchor);
+    gripper_opening_[s] = 0.3;
+  }
+  score_.grasp_error_m = 0.5 * ((grips_[0].anchor_table - grasp_points_.robot[0]).norm() +
+                                (grips_[1].anchor_table - grasp_points_.robot[1]).norm());
+}
+
+Eigen::Isometry3d World::T_world_base() const {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(base_.x_m(), base_.y_m(), 0.0);
+  T.linear() = Eigen::AngleAxisd(base_.yaw_rad(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return T;
+}
+
+Eigen::Isometry3d World::T_world_torso() const {
+  return T_world_base() * robot_.model.T_base_torso(trunk_.position, torso_yaw_.position);
+}
+
+void World::update_hands() {
+  const double c = std::cos(base_.yaw_rad()), sn = std::sin(base_.yaw_rad());
+  Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
+  T_wb.linear() << c, -sn, 0, sn, c, 0, 0, 0, 1;
+  T_wb.translation() = Eigen::Vector3d(base_.x_m(), base_.y_m(), 0.0);
+  T_world_torso_ = T_wb * robot_.model.T_base_torso(trunk_.position, torso_yaw_.position);
+  const Eigen::Matrix3d& R_wt = T_world_torso_.linear();
+  const BaseTwist& tw = base_.twist();
+  const Eigen::Vector3d v_base(c * tw.vx_m_s - sn * tw.vy_m_s, sn * tw.vx_m_s + c * tw.vy_m_s,
+                               trunk_.velocity);
+  const double w_z = tw.wz_rad_s + torso_yaw_.velocity;
+  for (int s = 0; s < 2; ++s) {
+    HandState& h = hands_[s];
+    ArmVector q, qd;
+    for (int i = 0; i < kArmDof; ++i) {
+      q[i] = arms_[s].joints[i].q;
+      qd[i] = arms_[s].joints[i].qd;
+    }
+    Eigen::Matrix3d R_th;
+    Eigen::Vector3d p_th;
+    arm_kinematics_[s].compute(q, R_th, p_th, h.Jp);
+    h.T_world_hand.linear() = R_wt * R_th;
+    h.T_world_hand.translation() = T_world_torso_ * p_th;
+    const Eigen::Vector3d r = h.T_world_hand.translation() - T_wb.translation();
+    h.velocity = R_wt * (h.Jp * Eigen::Map<const Eigen::Matrix<double, kArmDof, 1>>(qd.data())) + v_base +
+                 Eigen::Vector3d(-w_z * r.y(), w_z * r.x(), 0.0);
+  }
+}
+
+void World::update_grippers() {
+  const double rate = clock_.step_s() / params_.gripper_close_time_s;
+  for (int s = 0; s < 2; ++s) {
+    Grip& g = grips_[s];
+    if (!gripper_closed_[s]) {
+      if (g.attached) g.release();
+      gripper_opening_[s] = std::min(1.0, gripper_opening_[s] + rate);
+      continue;
+    }
+    if (g.attached) {
+      gripper_opening_[s] = std::max(0.3, gripper_opening_[s] - rate);  // fingers stop on the table top
+      continue;
+    }
+    gripper_opening_[s] = std::max(0.0, gripper_opening_[s] - rate);
+    if (gripper_opening_[s] > 0.5 || gripper_opening_[s] < 0.3) continue;  // fingers meet the top around here
+    // Grasp when the closing fingers are at the table's robot-side edge.
+    const Eigen::Vector3d p = table_.T_world_table().inverse() * hands_[s].T_world_hand.translation();
+    const double edge_x = -0.5 * params_.table.length_m;
+    const double capture = params_.grasp_capture_m;
+    if (std::abs(p.x() - edge_x - 0.04) < capture && std::abs(p.y()) < 0.5 * params_.table.width_m &&
+        std::abs(p.z() + 0.5 * params_.table.top_thickness_m) < capture) {
+      g.attach(p);
+      gripper_opening_[s] = 0.3;
+      if (grips_[1 - s].attached) {
+        score_.grasp_error_m = 0.5 * ((grips_[0].anchor_table - grasp_points_.robot[0]).norm() +
+                                      (grips_[1].anchor_table - grasp_points_.robot[1]).norm());
+      }
+    }
+  }
+}
+
+void World::step() {
+  const double dt = clock_.step_s();
+  update_hands();
+  update_grippers();
+
+  // Robot grips: forces on the table, and their reaction through J^T onto the servos.
+  const Eigen::Matrix3d R_torso_world = T_world_torso_.linear().transpose();
+  for (int s = 0; s < 2; ++s) {
+    const bool was_attached = grips_[s].attached;
+    const Eigen::Vector3d& f = grips_[s].update(params_.robot_grip, table_,
+                                                hands_[s].T_world_hand.translation(), hands_[s].velocity);
+    if (was_attached && !grips_[s].attached && grips_[s].released_by_slip && !score_.robot_lost_grip) {
+      score_.robot_lost_grip = true;
+      score_.robot_lost_grip_s = now_s();
+    }
+    if (grips_[s].attached) {
+      score_.max_grip_stretch_m = std::max(
+          score_.max_grip_stretch_m,
+          (hands_[s].T_world_hand.translation() - table_.point_world(grips_[s].anchor_table)).norm());
+    }
+    const Eigen::Vector3d f_hand_torso = R_torso_world * (-f);
+    const Vec7 tau = hands_[s].Jp.transpose() * f_hand_torso;
+    for (int i = 0; i < kArmDof; ++i) tau_external_[s][i] = tau[i];
+  }
+
+  // The human.
+  HumanPerception in;
+  in.now_s = now_s();
+  in.robot_grasped = grips_[0].attached && grips_[1].attached;
+  in.table_pitch_rad = table_.pitch_rad();
+  in.table_yaw_rad = table_.yaw_rad();
+  for (int h = 0; h < 2; ++h) {
+    in.grasp_world[h] = table_.point_world(grasp_points_.human[h]);
+    in.grasp_velocity[h] = table_.point_velocity(grasp_points_.human[h]);
+  }
+  const Eigen::Vector3d origin = table_.T_world_table().translation();
+  in.table_center = origin.head<2>();
+  in.own_legs_on_floor = table_.leg_on_floor(2) && table_.leg_on_floor(3);
+  const HumanAction act = human_.step(in, dt);
+  Eigen::Vector2d horizontal = Eigen::Vector2d::Zero();
+  for (int h = 0; h < 2; ++h) {
+    Grip& g = grips_[2 + h];
+    if (!act.holding) {
+      if (g.attached) g.release();
+      continue;
+    }
+    g.force_on_table_n = act.force_n[h];
+    table_.apply_force(grasp_points_.human[h], act.force_n[h]);
+    horizontal += act.force_n[h].head<2>();
+  }
+  if (human_.phase() == HumanPhase::walk) {
+    const double f = horizontal.norm();
+    score_.peak_interaction_force_n = std::max(score_.peak_interaction_force_n, f);
+    force_sum_ += f;
+    ++force_samples_;
+    score_.mean_interaction_force_n = force_sum_ / static_cast<double>(force_samples_);
+  }
+
+  table_.step(dt);
+  for (int s = 0; s < 2; ++s) arms_[s].step(tau_external_[s], dt);
+  trunk_.step(dt);
+  torso_yaw_.step(dt);
+  head_pan_.step(dt);
+  head_tilt_.step(dt);
+  base_.step(dt, now_s());
+  clock_.tick();
+
+  if (clock_.steps() % collision_every_steps_ == 0) check_collisions();
+  update_score();
+}
+
+void World::step_for(double duration_s) {
+  const std::int64_t n = std::llround(duration_s / clock_.step_s());
+  for (std::int64_t i = 0; i < n; ++i) step();
+}
+
+void World::check_collisions() {
+  const BaseGeometry& g = robot_.model.base;
+  const Box2 robot{{base_.x_m(), base_.y_m()}, base_.yaw_rad(), 0.5 * g.length_m, 0.5 * g.width_m};
+  const Eigen::Vector3d tc = table_.T_world_table().translation();
+  const Box2 table{tc.head<2>(), table_.yaw_rad(), 0.5 * params_.table.length_m, 0.5 * params_.table.width_m};
+  // The human stands in front of their end of the table.
+  const Eigen::Vector3d hp =
+      0.5 * (table_.point_world(grasp_points_.human[0]) + table_.point_world(grasp_points_.human[1]));
+  if (human_.phase() != HumanPhase::done) {
+    const double yaw = table_.yaw_rad();
+    human_position_ = hp.head<2>() + 0.3 * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
+  }
+  const double hr = params_.human_radius_m;
+  std::size_t k = 0;
+  // Names are built only for a new contact, so the check itself does not allocate.
+  auto record = [&](int body, bool contact, const char* kind, std::size_t index,
+                    const Eigen::Vector2d& where) {
+    if (contact && !in_contact_[k])
+      score_.collisions.push_back(
+          {now_s(), kBodyNames[body], kind + std::to_string(index), where.x(), where.y()});
+    in_contact_[k++] = contact ? 1 : 0;
+  };
+  for (std::size_t w = 0; w < parcours_.walls.size(); ++w) {
+    const Wall& wall = parcours_.walls[w];
+    const double half = 0.5 * wall.thickness_m;
+    record(0, segment_box_distance(robot, wall.a_m, wall.b_m) < half, "wall ", w, robot.center);
+    record(1, segment_box_distance(table, wall.a_m, wall.b_m) < half, "wall ", w, table.center);
+    record(2, point_segment_distance(human_position_, wall.a_m, wall.b_m) < half + hr, "wall ", w,
+           human_position_);
+  }
+  for (std::size_t o = 0; o < parcours_.obstacles.size(); ++o) {
+    const Obstacle& ob = parcours_.obstacles[o];
+    record(0, point_box_distance(robot, to_box(robot, ob.center_m)) < ob.radius_m, "obstacle ", o,
+           robot.center);
+    record(1, point_box_distance(table, to_box(table, ob.center_m)) < ob.radius_m, "obstacle ", o,
+           table.center);
+    record(2, (human_position_ - ob.center_m).norm() < ob.radius_m + hr, "obstacle ", o, human_position_);
+  }
+}
+
+void World::update_score() {
+  if (std::isnan(human_.walk_start_s())) return;
+  score_.walk_start_s = human_.walk_start_s();
+  const double t = now_s() - score_.walk_start_s;
+  const Eigen::Vector2d center = table_.T_world_table().translation().head<2>();
+  if (next_waypoint_ < parcours_.waypoints.size()) {
+    const Waypoint& w = parcours_.waypoints[next_waypoint_];
+    if ((center - w.position_m).norm() < w.radius_m) score_.waypoint_times_s[next_waypoint_++] = t;
+  }
+  const auto goal_legs = table_leg_positions(parcours_.goal.table, params_.table.length_m,
+                                             params_.table.width_m, params_.table.leg_inset_m);
+  bool within = true, down = true;
+  for (int i = 0; i < 4; ++i) {
+    score_.final_leg_errors_m[i] = (table_.foot_world(i).head<2>() - goal_legs[i]).norm();
+    within = within && score_.final_leg_errors_m[i] < parcours_.goal.tolerance_m;
+    down = down && table_.leg_on_floor(i);
+  }
+  if (within && score_.goal_time_s < 0 && next_waypoint_ == parcours_.waypoints.size())
+    score_.goal_time_s = t;
+  // Success is judged on the table as it stands after the human has lowered it.
+  if (human_.phase() == HumanPhase::done || human_.phase() == HumanPhase::release)
+    score_.success = within && down;
+}
+
+void World::fill_ground_truth(WorldGroundTruth& out) const {
+  out.stamp_s = now_s();
+  // Static scene.
+  out.walls.resize(parcours_.walls.size());
+  for (std::size_t i = 0; i < parcours_.walls.size(); ++i) {
+    const Wall& w = parcours_.walls[i];
+    out.walls[i] = {w.a_m, w.b_m, w.thickness_m, w.height_m};
+  }
+  out.obstacles.resize(parcours_.obstacles.size());
+  for (std::size_t i = 0; i < parcours_.obstacles.size(); ++i) {
+    const Obstacle& o = parcours_.obstacles[i];
+    out.obstacles[i] = {o.center_m, o.radius_m, o.height_m};
+  }
+
+  // Robot: anchor frames, then every visual.
+  const RobotModel& m = robot_.model;
+  RobotGroundTruth& r = out.robot;
+  r.T_world_base = T_world_base();
+  const Eigen::Isometry3d T_trunk =
+      r.T_world_base * m.T_base_trunk0 * Eigen::Translation3d(0, 0, trunk_.position);
+  const Eigen::Isometry3d T_torso = T_world_torso();
+  std::array<std::array<Eigen::Isometry3d, kArmDof>, 2> arm_frames;
+  for (int s = 0; s < 2; ++s) {
+    const Chain& chain = m.arm(static_cast<Side>(s));
+    Eigen::Isometry3d T = T_torso;
+    for (int i = 0; i < kArmDof; ++i) {
+      T = T * chain.joints[i].T_parent_joint * joint_motion(chain.joints[i], arms_[s].joints[i].q);
+      arm_frames[s][i] = T;
+    }
+    r.T_world_hand[s] = hands_[s].T_world_hand;
+  }
+  std::array<Eigen::Isometry3d, 2> head_frames;
+  {
+    Eigen::Isometry3d T = T_torso;
+    const double q[2] = {head_pan_.position, head_tilt_.position};
+    for (int i = 0; i < 2; ++i) {
+      T = T * m.head.joints[i].T_parent_joint * joint_motion(m.head.joints[i], q[i]);
+      head_frames[i] = T;
+    }
+    r.T_world_camera = T * m.head.T_last_tip;
+  }
+  r.T_world_base_laser = r.T_world_base * m.T_base_base_laser;
+  r.T_world_chest_laser = T_torso * m.T_torso_chest_laser;
+  r.links.resize(robot_.visuals.size());
+  for (std::size_t i = 0; i < robot_.visuals.size(); ++i) {
+    const hw::LinkVisual& v = robot_.visuals[i];
+    Eigen::Isometry3d anchor = r.T_world_base;
+    switch (v.anchor) {
+      case hw::VisualAnchor::base:
+        break;
+      case hw::VisualAnchor::trunk:
+        anchor = T_trunk;
+        break;
+      case hw::VisualAnchor::torso:
+        anchor = T_torso;
+        break;
+      case hw::VisualAnchor::left_arm:
+        anchor = arm_frames[0][v.anchor_joint];
+        break;
+      case hw::VisualAnchor::right_arm:
+        anchor = arm_frames[1][v.anchor_joint];
+        break;
+      case hw::VisualAnchor::head:
+        anchor = head_frames[v.anchor_joint];
+        break;
+    }
+    BodyPart& part = r.links[i];
+    if (part.name != v.link) part.name = v.link;
+    part.shape = to_shape(v);
+    part.rgb = to_rgb(v.rgba);
+    part.T_world_part = anchor * v.T_anchor_visual;
+  }
+  r.steering_rad = base_.drives().steering_rad;
+  r.wheel_speed_rad_s = base_.drives().wheel_speed_rad_s;
+
+  // Table.
+  TableGroundTruth& t = out.table;
+  const TableParams& tp = params_.table;
+  t.T_world_table = table_.T_world_table();
+  t.length_m = tp.length_m;
+  t.width_m = tp.width_m;
+  t.top_thickness_m = tp.top_thickness_m;
+  t.height_m = tp.height_m;
+  t.leg_radius_m = tp.leg_radius_m;
+  t.parts.resize(5);
+  t.parts[0].name = "table_top";
+  t.parts[0].shape = {ShapeKind::box, {tp.length_m, tp.width_m, tp.top_thickness_m}};
+  t.parts[0].rgb = {170, 110, 60};
+  t.parts[0].T_world_part = t.T_world_table * Eigen::Translation3d(0, 0, -0.5 * tp.top_thickness_m);
+  for (int i = 0; i < 4; ++i) {
+    t.leg_feet_world_m[i] = table_.foot_world(i);
+    BodyPart& leg = t.parts[1 + i];
+    if (leg.name.empty()) leg.name = "table_leg_" + std::to_string(i);
+    leg.shape = {ShapeKind::cylinder, {tp.leg_radius_m, tp.leg_radius_m, tp.height_m - tp.top_thickness_m}};
+    leg.rgb = {90, 60, 40};
+    const Eigen::Vector3d& f = table_.foot_table(i);
+    leg.T_world_part =
+        t.T_world_table * Eigen::Translation3d(f.x(), f.y(), -0.5 * (tp.height_m + tp.top_thickness_m));
+  }
+
+  // Human: standing in front of their end, facing along the table; legs swing with the walk.
+  HumanGroundTruth& h = out.human;
+  const double yaw = table_.yaw_rad();
+  h.T_world_human = Eigen::Isometry3d::Identity();
+  h.T_world_human.translation() = Eigen::Vector3d(human_position_.x(), human_position_.y(), 0.0);
+  h.T_world_human.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  for (int i = 0; i < 2; ++i) h.hand_world_m[i] = table_.point_world(grasp_points_.human[i]);
+  h.parts.resize(7);
+  const double stride = 0.15 * std::sin(human_.distance_walked_m() / 0.6 * M_PI);
+  auto part = [&](int i, const char* name, Shape shape, const Eigen::Isometry3d& T_human_part) {
+    h.parts[i].name = name;
+    h.parts[i].shape = shape;
+    h.parts[i].rgb = i < 2 ? Rgb{40, 40, 90} : Rgb{200, 60, 60};
+    h.parts[i].T_world_part = h.T_world_human * T_human_part;
+  };
+  auto at = [](double x, double y, double z) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(x, y, z);
+    return T;
+  };
+  part(0, "human_left_leg", {ShapeKind::cylinder, {0.07, 0.07, 0.85}}, at(stride, 0.1, 0.425));
+  part(1, "human_right_leg", {ShapeKind::cylinder, {0.07, 0.07, 0.85}}, at(-stride, -0.1, 0.425));
+  part(2, "human_trunk", {ShapeKind::box, {0.22, 0.4, 0.6}}, at(0, 0, 1.15));
+  part(3, "human_head", {ShapeKind::sphere, {0.11, 0.11, 0.11}}, at(0, 0, 1.6));
+  // Arms: one cylinder each from the shoulder to the hand on the table.
+  for (int i = 0; i < 2; ++i) {
+    const Eigen::Vector3d shoulder = h.T_world_human * Eigen::Vector3d(0, i == 0 ? 0.22 : -0.22, 1.4);
+    const Eigen::Vector3d d = h.hand_world_m[i] - shoulder;
+    const double len = std::max(d.norm(), 1e-3);
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), d / len).toRotationMatrix();
+    T.translation() = shoulder + 0.5 * d;
+    h.parts[4 + i].name = i == 0 ? "human_left_arm" : "human_right_arm";
+    h.parts[4 + i].shape = {ShapeKind::cylinder, {0.045, 0.045, len}};
+    h.parts[4 + i].rgb = {200, 60, 60};
+    h.parts[4 + i].T_world_part = T;
+  }
+  part(6, "human_pelvis", {ShapeKind::box, {0.2, 0.35, 0.15}}, at(0, 0, 0.9));
+
+  for (int g = 0; g < 4; ++g) out.grips[g] = {grips_[g].force_on_table_n, grips_[g].attached};
+}
+
+WorldGroundTruth World::ground_truth() const {
+  WorldGroundTruth out;
+  fill_ground_truth(out);
+  return out;
+}
+
+// ---- devices ----
+
+DeviceStatus SimArmServos::read(ArmJointState& state) {
+  const ServoArm& arm = world_.arms_[static_cast<int>(side_)];
+  state.stamp_s = world_.now_s();
+  for (int i = 0; i < kArmDof; ++i) {
+    state.position_rad[i] = arm.joints[i].q;
+    state.velocity_rad_s[i] = arm.joints[i].qd;
+    state.effort_nm[i] = arm.joints[i].servo_torque;
+  }
+  return DeviceStatus::ok;
+}
+
+DeviceStatus SimArmServos::write(const ArmServoCommand& command) {
+  ServoArm& arm = world_.arms_[static_cast<int>(side_)];
+  const Chain& chain = world_.robot_.model.arm(side_);
+  for (int i = 0; i < kArmDof; ++i) {
+    if (!std::isfinite(command.goal_rad[i]) || !std::isfinite(command.torque_limit_nm[i]))
+      return DeviceStatus::error;
+    arm.joints[i].goal = std::clamp(command.goal_rad[i], chain.joints[i].lower, chain.joints[i].upper);
+    arm.joints[i].torque_limit = std::clamp(command.torque_limit_nm[i], 0.0, chain.joints[i].effort_limit);
+  }
+  return DeviceStatus::ok;
+}
+
+DeviceStatus SimGripper::read(GripperState& state) {
+  const int s = static_cast<int>(side_);
+  state.opening = world_.gripper_opening_[s];
+  state.effort = world_.grips_[s].attached ? 0.8 : 0.0;
+  return DeviceStatus::ok;
+}
+
+DeviceStatus SimGripper::write(bool close) {
+  world_.gripper_closed_[static_cast<int>(side_)] = close;
+  return DeviceStatus::ok;
+}
+
+DeviceStatus SimPositionJoint::read(ScalarJointState& state) {
+  state.position = joint_.position;
+  state.velocity = joint_.velocity;
+  return DeviceStatus::ok;
+}
+
+DeviceStatus SimPositionJoint::write(double goal_position) {
+  if (!std::isfinite(goal_position)) return DeviceStatus::error;
+  joint_.goal = std::clamp(goal_position, joint_.lower, joint_.upper);
+  return DeviceStatus::ok;
+}
+
+DeviceStatus SimBase::read(Odometry& odometry) {
+  odometry = world_.base_.odometry();
+  return DeviceStatus::ok;
+}
+
+DeviceStatus SimBase::write(const BaseTwist& command) {
+  if (!std::isfinite(command.vx_m_s) || !std::isfinite(command.vy_m_s) || !std::isfinite(command.wz_rad_s))
+    return DeviceStatus::error;
+  world_.base_.command(command, world_.now_s());
+  return DeviceStatus::ok;
+}
+
+}  // namespace cocarry::sim

@@ -1,0 +1,146 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "sim/world/parcours.hpp"
+
+namespace cocarry::sim {
+namespace {
+
+using nlohmann::json;
+
+json minimal() {
+  return json::parse(R"({
+    "name": "mini",
+    "obstacles": [{"x": 1, "y": 1, "radius": 0.2}, {"x": 2.4, "y": 1, "radius": 0.2}],
+    "gates": [{"between": [0, 1]}],
+    "waypoints": [{"x": 2, "y": 0}],
+    "goal": {"table": {"x": 4, "y": 0}},
+    "table_start": {"x": 0, "y": 0},
+    "robot_start": {"x": -2.7, "y": 0},
+    "human_start": {"x": 0.8, "y": 0}
+  })");
+}
+
+// Expects parsing to fail with a message that contains `needle`.
+void expect_error(const json& j, const std::string& needle) {
+  try {
+    parse_parcours(j.dump());
+    FAIL() << "accepted: " << j.dump();
+  } catch (const ParcoursError& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << "message: " << e.what();
+  }
+}
+
+double distance_behind_table(const Parcours& p) {
+  // Robot centre to the table's robot-side edge, along the table's x axis.
+  const double c = std::cos(p.table_start.yaw_rad), s = std::sin(p.table_start.yaw_rad);
+  const double dx = p.robot_start.x_m - p.table_start.x_m, dy = p.robot_start.y_m - p.table_start.y_m;
+  return -(c * dx + s * dy) - 0.5;
+}
+
+TEST(Parcours, BuiltinsLoadAndMatchThePaper) {
+  const auto names = builtin_parcours_names();
+  ASSERT_EQ(names.size(), 2u);
+  const Parcours p1 = load_builtin_parcours("parcours1");
+  EXPECT_EQ(p1.waypoints.size(), 1u);
+  EXPECT_EQ(p1.obstacles.size(), 1u);
+  const Parcours p2 = load_builtin_parcours("parcours2");
+  EXPECT_EQ(p2.waypoints.size(), 2u);
+  ASSERT_EQ(p2.gates.size(), 2u);
+  for (const Gate& g : p2.gates) EXPECT_NEAR(g.width_m, 1.0, 1e-9) << g.name;
+  for (const Parcours* p : {&p1, &p2}) {
+    const double behind = distance_behind_table(*p);
+    EXPECT_GE(behind, 2.0) << p->name;
+    EXPECT_LE(behind, 2.5) << p->name;
+    EXPECT_GE(p->walls.size(), 4u);
+    EXPECT_EQ(p->route_m.front(), Eigen::Vector2d(p->table_start.x_m, p->table_start.y_m));
+    EXPECT_EQ(p->route_m.back(), Eigen::Vector2d(p->goal.table.x_m, p->goal.table.y_m));
+    EXPECT_DOUBLE_EQ(p->goal.tolerance_m, 0.2);
+  }
+}
+
+TEST(Parcours, RouteTurnsMatchSectionVII) {
+  auto turns_deg = [](const Parcours& p) {
+    std::vector<double> out;
+    for (std::size_t i = 1; i + 1 < p.route_m.size(); ++i) {
+      const Eigen::Vector2d a = p.route_m[i] - p.route_m[i - 1], b = p.route_m[i + 1] - p.route_m[i];
+      out.push_back(std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b)) * 180.0 / M_PI);
+    }
+    return out;
+  };
+  const auto t1 = turns_deg(load_builtin_parcours("parcours1"));
+  ASSERT_EQ(t1.size(), 1u);
+  EXPECT_NEAR(std::abs(t1[0]), 90.0, 1e-6);
+  const auto t2 = turns_deg(load_builtin_parcours("parcours2"));
+  ASSERT_EQ(t2.size(), 3u);
+  EXPECT_NEAR(std::abs(t2[0]), 90.0, 1e-6);           // into the first gate
+  EXPECT_NEAR(std::abs(t2[1] + t2[2]), 180.0, 1e-6);  // U-turn into the second gate
+}
+
+TEST(Parcours, ShippedFilesEqualCompiledInCopies) {
+  for (const auto& name : builtin_parcours_names()) {
+    const Parcours a =
+        load_parcours_file(std::string(COCARRY_SOURCE_DIR) + "/sim/parcours/" + name + ".json");
+    const Parcours b = load_parcours(name);
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_EQ(a.route_m.size(), b.route_m.size());
+  }
+}
+
+TEST(Parcours, MinimalFileUsesDefaultsAndWaypointRoute) {
+  const Parcours p = parse_parcours(minimal().dump());
+  EXPECT_EQ(p.walls.size(), 0u);
+  ASSERT_EQ(p.route_m.size(), 3u);  // start, waypoint, goal
+  EXPECT_EQ(p.waypoints[0].name, "waypoint 1");
+  EXPECT_NEAR(p.gates[0].width_m, 1.0, 1e-12);
+}
+
+TEST(Parcours, RejectsBadFilesNamingTheField) {
+  json j = minimal();
+  j["obstacles"][1]["radius"] = -1;
+  expect_error(j, "parcours.obstacles[1].radius: must be > 0, got -1");
+
+  j = minimal();
+  j["obstacles"][0].erase("x");
+  expect_error(j, "parcours.obstacles[0].x: missing required field");
+
+  j = minimal();
+  j["waypoints"][0]["y"] = "north";
+  expect_error(j, "parcours.waypoints[0].y: must be a number");
+
+  j = minimal();
+  j["obstcles"] = json::array();
+  expect_error(j, "parcours.obstcles: unknown field");
+
+  j = minimal();
+  j["gates"][0]["between"] = {0, 7};
+  expect_error(j, "parcours.gates[0].between[1]: must index parcours.obstacles");
+
+  j = minimal();
+  j["walls"] = json::parse(R"([{"from": [0, 0], "to": [1]}])");
+  expect_error(j, "parcours.walls[0].to: must be a point");
+
+  j = minimal();
+  j.erase("goal");
+  expect_error(j, "parcours.goal: missing required field");
+
+  j = minimal();
+  j["human"] = {{"speed", 0}};
+  expect_error(j, "parcours.human.speed: must be > 0, got 0");
+
+  EXPECT_THROW(parse_parcours("{ not json"), ParcoursError);
+  EXPECT_THROW(load_parcours("/nonexistent/file.json"), ParcoursError);
+  EXPECT_THROW(builtin_parcours_json("parcours9"), ParcoursError);
+}
+
+TEST(Parcours, LegPositionsFollowTheTablePose) {
+  const auto legs = table_leg_positions({1.0, 2.0, M_PI / 2}, 1.0, 0.6, 0.05);
+  // Leg 0 is at (-x, -y) in the table frame: (-0.45, -0.25) rotated by 90 degrees.
+  EXPECT_NEAR(legs[0].x(), 1.0 + 0.25, 1e-12);
+  EXPECT_NEAR(legs[0].y(), 2.0 - 0.45, 1e-12);
+}
+
+}  // namespace
+}  // namespace cocarry::sim
