@@ -1,1 +1,1 @@
-cocarry_core_component(kinematics chain.cpp)
+cocarry_core_component(kinematics chain.cpp diff_ik.cpp)

@@ -1,0 +1,93 @@
+// bench_control: one full control cycle (both arms: IK + compliance; base follower), the
+// issue's target is <= 50 us per cycle so the loop can run at 1 kHz.
+#include <benchmark/benchmark.h>
+
+#include "core/control/carry_controller.hpp"
+#include "tests/core/control/test_arm.hpp"
+
+namespace cocarry {
+namespace {
+
+constexpr double kTargetUs = 50.0;
+
+CarryControlInput carry_input(const RobotModel& model) {
+  CarryControlInput in;
+  const Vector7d ql = test::carry_posture(Side::left), qr = test::carry_posture(Side::right);
+  for (int i = 0; i < kArmDof; ++i) {
+    in.q_left_rad[i] = ql[i];
+    in.q_right_rad[i] = qr[i];
+  }
+  in.T_torso_left_target = forward_kinematics(model.left_arm, ql);
+  in.T_torso_right_target = forward_kinematics(model.right_arm, qr);
+  in.left_compliance = in.right_compliance = kCarryCompliance;
+  in.follow_base = true;
+  return in;
+}
+
+void BM_ControlCycle(benchmark::State& state) {
+  const RobotModel model = test::test_robot();
+  CarryController controller(model);
+  CarryControlInput in = carry_input(model);
+  CarryControlOutput out;
+  controller.update(in, out);
+  int k = 0;
+  for (auto _ : state) {
+    // Vary the measured pose a little so that nothing is cached between cycles.
+    const double wobble = 0.02 * ((k++ & 63) - 32) / 32.0;
+    in.q_left_rad[0] = -0.5 + wobble;
+    in.q_right_rad[0] = -0.5 - wobble;
+    benchmark::DoNotOptimize(controller.update(in, out));
+    benchmark::DoNotOptimize(out);
+  }
+  state.counters["target_us"] = kTargetUs;
+}
+BENCHMARK(BM_ControlCycle)->Unit(benchmark::kMicrosecond);
+
+void BM_ArmCompliance(benchmark::State& state) {
+  ArmCompliance arm(test::anthropomorphic_arm(Side::left));
+  const Vector7d q = test::carry_posture(Side::left);
+  const Eigen::Isometry3d T = forward_kinematics(arm.ik().chain(), q);
+  ArmServoCommand cmd;
+  ArmComplianceStatus st;
+  for (auto _ : state) {
+    arm.update(q, T, kCarryCompliance, cmd, st);
+    benchmark::DoNotOptimize(cmd);
+  }
+}
+BENCHMARK(BM_ArmCompliance)->Unit(benchmark::kMicrosecond);
+
+// Prints the measured cycle time next to the 50 us target as a ratio.
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  RatioReporter() : ConsoleReporter(OO_Tabular) {}
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& r : runs)
+      if (r.benchmark_name() == "BM_ControlCycle" && r.run_type == Run::RT_Iteration) {
+        // Both in the benchmark's unit (us); wall time counts on a shared machine.
+        const double us = r.GetAdjustedRealTime(), cpu_us = r.GetAdjustedCPUTime();
+        GetOutputStream() << "control cycle (both arms + base): " << us << " us wall (" << cpu_us
+                          << " us CPU), target " << kTargetUs << " us, ratio " << us / kTargetUs
+                          << (us <= kTargetUs ? " (meets target)" : " (MISSES target)") << std::endl;
+      }
+  }
+};
+
+}  // namespace
+}  // namespace cocarry
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  bool json = false;
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]).find("--benchmark_format=json") == 0) json = true;
+  if (json) {
+    benchmark::RunSpecifiedBenchmarks();
+  } else {
+    cocarry::RatioReporter reporter;
+    benchmark::RunSpecifiedBenchmarks(&reporter);
+  }
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,124 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <new>
+
+#include "core/control/carry_controller.hpp"
+#include "tests/core/control/test_arm.hpp"
+
+// Counts heap allocations in this test binary, to check that the control cycle has none.
+namespace {
+long g_allocations = 0;
+}
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace cocarry {
+namespace {
+
+CarryControlInput grasp_input(const RobotModel& model) {
+  CarryControlInput in;
+  const Vector7d ql = test::carry_posture(Side::left), qr = test::carry_posture(Side::right);
+  for (int i = 0; i < kArmDof; ++i) {
+    in.q_left_rad[i] = ql[i];
+    in.q_right_rad[i] = qr[i];
+  }
+  in.T_torso_left_target = forward_kinematics(model.left_arm, ql);
+  in.T_torso_right_target = forward_kinematics(model.right_arm, qr);
+  in.left_compliance = in.right_compliance = kCarryCompliance;
+  in.trunk_height_m = 0.2;
+  return in;
+}
+
+TEST(CarryController, ControlCycleDoesNotAllocate) {
+  const RobotModel model = test::test_robot();
+  CarryController controller(model);
+  CarryControlInput in = grasp_input(model);
+  CarryControlOutput out;
+  controller.update(in, out);  // warm-up
+  in.follow_base = true;
+  const long before = g_allocations;
+  for (int k = 0; k < 100; ++k) {
+    in.q_left_rad[0] += 0.001;  // hands drift: base follows
+    in.q_right_rad[0] += 0.001;
+    controller.update(in, out);
+  }
+  EXPECT_EQ(g_allocations - before, 0);
+  // The counter does see allocations (the check could fail).
+  const long probe = g_allocations;
+  auto* v = new std::vector<double>(100);
+  delete v;
+  EXPECT_GT(g_allocations, probe);
+}
+
+TEST(CarryController, LatchesReferenceAndFollowsHands) {
+  const RobotModel model = test::test_robot();
+  CarryController controller(model);
+  CarryControlInput in = grasp_input(model);
+  CarryControlOutput out;
+  EXPECT_EQ(controller.update(in, out), ControlStatus::ok);
+  EXPECT_FALSE(controller.base_follower().has_reference());
+  EXPECT_EQ(out.base.vx_m_s, 0.0);
+  in.follow_base = true;
+  controller.update(in, out);
+  EXPECT_TRUE(controller.base_follower().has_reference());
+  // The human pulls both hands forward: raising the arms (more negative shoulder pitch)
+  // moves the hands forward; the base starts forward.
+  in.q_left_rad[0] -= 0.25;
+  in.q_right_rad[0] -= 0.25;
+  for (int k = 0; k < 1000; ++k) controller.update(in, out);
+  const double d = out.base_status.displacement_m.norm();
+  EXPECT_GT(out.base_status.displacement_m.x(), 0.03);
+  EXPECT_GT(out.base.vx_m_s, 0.0);
+  const BaseFollowerParams& bp = controller.base_follower().params();
+  const double v_expected =
+      std::min({bp.gain_linear_1_s * (d - bp.dead_range_m),
+                std::sqrt(2 * bp.max_accel_m_s2 * (d - bp.dead_range_m)), bp.max_speed_m_s});
+  EXPECT_NEAR(std::hypot(out.base.vx_m_s, out.base.vy_m_s), v_expected, 1e-6);
+  EXPECT_LT(std::abs(out.base.vy_m_s), 0.1 * out.base.vx_m_s);  // symmetric pull: straight ahead
+  // Stop following: the base brakes at the acceleration limit, not at once.
+  in.follow_base = false;
+  const double v_before = out.base.vx_m_s;
+  controller.update(in, out);
+  EXPECT_GT(out.base.vx_m_s, 0.0);
+  EXPECT_NEAR(v_before - out.base.vx_m_s, model.base.max_accel_m_s2 * in.dt_s, 1e-9);
+}
+
+TEST(CarryController, RejectsNonFiniteInput) {
+  const RobotModel model = test::test_robot();
+  CarryController controller(model);
+  CarryControlInput in = grasp_input(model);
+  CarryControlOutput out;
+  controller.update(in, out);
+  const ArmServoCommand kept = out.left;
+  in.q_left_rad[3] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(controller.update(in, out), ControlStatus::invalid_input);
+  EXPECT_EQ(out.left.goal_rad, kept.goal_rad);
+  EXPECT_EQ(out.base.vx_m_s, 0.0);
+  in = grasp_input(model);
+  in.dt_s = 0;
+  EXPECT_EQ(controller.update(in, out), ControlStatus::invalid_input);
+}
+
+TEST(CarryController, ReportsSingularity) {
+  const RobotModel model = test::test_robot();
+  CarryController controller(model);
+  CarryControlInput in = grasp_input(model);
+  in.q_left_rad = {};  // arm hanging straight
+  in.q_left_rad[3] = 0.0;
+  CarryControlOutput out;
+  const ControlStatus s = controller.update(in, out);
+  EXPECT_TRUE(s == ControlStatus::near_singularity || s == ControlStatus::joint_limit) << to_string(s);
+  for (double g : out.left.goal_rad) EXPECT_TRUE(std::isfinite(g));
+}
+
+}  // namespace
+}  // namespace cocarry
