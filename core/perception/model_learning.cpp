@@ -1,0 +1,133 @@
+#include "core/perception/model_learning.hpp"
+
+#include <stdexcept>
+#include <string>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/perception/global_registration.hpp"
+
+namespace cocarry {
+
+bool detect_checkerboard(const RgbdFrame& frame, const CheckerboardParams& board,
+                         Eigen::Isometry3d& T_camera_board) {
+  const CameraIntrinsics& K = frame.intrinsics;
+  if (K.width <= 0 || static_cast<int>(frame.rgb.size()) < 3 * K.width * K.height) return false;
+  const cv::Mat rgb(K.height, K.width, CV_8UC3, const_cast<std::uint8_t*>(frame.rgb.data()));
+  cv::Mat grey;
+  cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
+  const cv::Size pattern(board.inner_corners_x, board.inner_corners_y);
+  std::vector<cv::Point2f> corners;
+  if (!cv::findChessboardCorners(grey, pattern, corners,
+                                 cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
+    return false;
+  cv::cornerSubPix(grey, corners, cv::Size(5, 5), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 40, 0.001));
+  std::vector<cv::Point3f> object;
+  for (int y = 0; y < board.inner_corners_y; ++y)
+    for (int x = 0; x < board.inner_corners_x; ++x)
+      object.emplace_back(static_cast<float>(x * board.square_m), static_cast<float>(y * board.square_m),
+                          0.0f);
+  const cv::Matx33d camera(K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1);
+  cv::Mat rvec, tvec;
+  if (!cv::solvePnP(object, corners, camera, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_ITERATIVE))
+    return false;
+  cv::Mat R;
+  cv::Rodrigues(rvec, R);
+  Eigen::Matrix3d Re;
+  cv::cv2eigen(R, Re);
+  T_camera_board = Eigen::Isometry3d::Identity();
+  T_camera_board.linear() = Re;
+  T_camera_board.translation() = Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+  return true;
+}
+
+ModelLearner::ModelLearner(const ModelLearningParams& params) : params_(params), model_(params.map) {
+  if (params_.hull_board_m.size() < 3)
+    throw std::invalid_argument("ModelLearningParams.hull_board_m needs >= 3 vertices, got " +
+                                std::to_string(params_.hull_board_m.size()));
+  if (!(params_.max_height_m > params_.min_height_m))
+    throw std::invalid_argument("ModelLearningParams height range is empty: [" +
+                                std::to_string(params_.min_height_m) + ", " +
+                                std::to_string(params_.max_height_m) + "]");
+  std::vector<cv::Point2f> pts, hull;
+  for (const auto& p : params_.hull_board_m)
+    pts.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+  cv::convexHull(pts, hull, /*clockwise=*/false);
+  for (const auto& p : hull) hull_.emplace_back(p.x, p.y);
+  if (hull_.size() < 3)
+    throw std::invalid_argument("ModelLearningParams.hull_board_m is degenerate (collinear)");
+}
+
+bool ModelLearner::inside_hull(const Eigen::Vector2d& p) const {
+  // Inside a convex polygon: on the same side of every edge (either orientation).
+  int sign = 0;
+  for (std::size_t i = 0; i < hull_.size(); ++i) {
+    const Eigen::Vector2d a = hull_[i], b = hull_[(i + 1) % hull_.size()];
+    const double c = (b.x() - a.x()) * (p.y() - a.y()) - (b.y() - a.y()) * (p.x() - a.x());
+    const int s = c > 0 ? 1 : (c < 0 ? -1 : 0);
+    if (s == 0) continue;
+    if (sign == 0) sign = s;
+    if (s != sign) return false;
+  }
+  return true;
+}
+
+LearnedView ModelLearner::add_view(const RgbdFrame& frame) {
+  Eigen::Isometry3d T_camera_board;
+  if (!detect_checkerboard(frame, params_.board, T_camera_board)) return {};
+  return add_view(frame, T_camera_board);
+}
+
+LearnedView ModelLearner::add_view(const RgbdFrame& frame, const Eigen::Isometry3d& T_camera_board) {
+  LearnedView view;
+  view.board_found = true;
+  view.T_camera_board = T_camera_board;
+  const CameraIntrinsics& K = frame.intrinsics;
+  const Eigen::Isometry3d T_board_camera = T_camera_board.inverse();
+  const Eigen::Isometry3d T_object_camera = params_.T_board_object.inverse() * T_board_camera;
+  // Heights count toward the camera's side of the plane.
+  const double side = T_board_camera.translation().z() >= 0 ? 1.0 : -1.0;
+  const Eigen::Vector3d sensor = T_object_camera.translation();
+  SurfelMap& map = model_.map;
+  mask_.assign(K.width * K.height, 0);
+  for (int v = 0; v < K.height; ++v) {
+    for (int u = 0; u < K.width; ++u) {
+      const int i = v * K.width + u;
+      const float z = frame.depth_m[i];
+      if (!(z >= map.params().min_depth_m && z <= map.params().max_depth_m)) continue;
+      const Eigen::Vector3d p_c((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z);
+      const Eigen::Vector3d p_b = T_board_camera * p_c;
+      const double h = side * p_b.z();
+      if (h < params_.min_height_m || h > params_.max_height_m || !inside_hull(p_b.head<2>())) continue;
+      mask_[i] = 255;
+      ModelPoint mp;
+      mp.position_m = (T_object_camera * p_c).cast<float>();
+      mp.rgb[0] = frame.rgb[3 * i], mp.rgb[1] = frame.rgb[3 * i + 1], mp.rgb[2] = frame.rgb[3 * i + 2];
+      mp.sensor_m = sensor.cast<float>();
+      mp.level = map.finest_level_for_depth(z);
+      model_.points.push_back(mp);
+      ++view.object_points;
+    }
+  }
+  const FrameFeatures f = extract_features(frame, params_.max_features_per_view, mask_.data());
+  for (std::size_t k = 0; k < f.points_m.size(); ++k) {
+    ModelFeature mf;
+    mf.position_m = (T_object_camera * f.points_m[k]).cast<float>();
+    mf.descriptor.assign(f.descriptors.begin() + k * f.descriptor_size,
+                         f.descriptors.begin() + (k + 1) * f.descriptor_size);
+    model_.features.push_back(std::move(mf));
+  }
+  view.features = static_cast<int>(f.points_m.size());
+  return view;
+}
+
+const ObjectModel& ModelLearner::finish() {
+  model_.rebuild_map();
+  return model_;
+}
+
+}  // namespace cocarry

@@ -1,0 +1,120 @@
+#include "core/perception/object_model.hpp"
+
+#include <cstring>
+#include <fstream>
+#include <stdexcept>
+
+namespace cocarry {
+namespace {
+
+constexpr char kMagic[20] = {'C', 'O', 'C', 'A', 'R', 'R', 'Y', '-', 'O', 'B',
+                             'J', 'E', 'C', 'T', '-', 'M', 'O', 'D', 'E', 'L'};
+constexpr std::uint32_t kVersion = 1;
+
+template <typename T>
+void put(std::ofstream& out, const T& v) {
+  out.write(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+template <typename T>
+void get(std::ifstream& in, T& v, const std::string& path) {
+  in.read(reinterpret_cast<char*>(&v), sizeof(T));
+  if (!in) throw std::runtime_error("object model " + path + ": truncated file");
+}
+
+}  // namespace
+
+void ObjectModel::rebuild_map() {
+  map.clear();
+  for (const ModelPoint& p : points)
+    map.add_point(p.position_m.cast<double>(), rgb_to_lab(p.rgb[0], p.rgb[1], p.rgb[2]),
+                  p.sensor_m.cast<double>(), p.level);
+  map.finalize();
+}
+
+void save_object_model(const ObjectModel& model, const std::string& path) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw std::runtime_error("cannot write object model " + path);
+  out.write(kMagic, sizeof(kMagic));
+  put(out, kVersion);
+  const SurfelMapParams& p = model.map.params();
+  put(out, p.min_resolution_m);
+  put(out, static_cast<std::int32_t>(p.num_levels));
+  put(out, p.lambda);
+  put(out, p.min_depth_m);
+  put(out, p.max_depth_m);
+  put(out, static_cast<std::int32_t>(p.min_points));
+  put(out, p.covariance_floor_m2);
+  put(out, static_cast<std::uint64_t>(model.points.size()));
+  for (const ModelPoint& q : model.points) {
+    for (int i = 0; i < 3; ++i) put(out, q.position_m[i]);
+    out.write(reinterpret_cast<const char*>(q.rgb), 3);
+    for (int i = 0; i < 3; ++i) put(out, q.sensor_m[i]);
+    put(out, q.level);
+  }
+  const std::uint32_t dsize =
+      model.features.empty() ? 128u : static_cast<std::uint32_t>(model.features[0].descriptor.size());
+  put(out, dsize);
+  put(out, static_cast<std::uint64_t>(model.features.size()));
+  for (const ModelFeature& f : model.features) {
+    if (f.descriptor.size() != dsize)
+      throw std::runtime_error("object model " + path + ": descriptor sizes differ (" +
+                               std::to_string(f.descriptor.size()) + " vs " + std::to_string(dsize) + ")");
+    for (int i = 0; i < 3; ++i) put(out, f.position_m[i]);
+    out.write(reinterpret_cast<const char*>(f.descriptor.data()), dsize * sizeof(float));
+  }
+  if (!out) throw std::runtime_error("error writing object model " + path);
+}
+
+ObjectModel load_object_model(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read object model " + path);
+  char magic[sizeof(kMagic)];
+  in.read(magic, sizeof(magic));
+  if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0)
+    throw std::runtime_error("object model " + path + ": not a cocarry object model");
+  std::uint32_t version = 0;
+  get(in, version, path);
+  if (version != kVersion)
+    throw std::runtime_error("object model " + path + ": unsupported version " + std::to_string(version));
+  SurfelMapParams p;
+  std::int32_t levels = 0, min_points = 0;
+  get(in, p.min_resolution_m, path);
+  get(in, levels, path);
+  get(in, p.lambda, path);
+  get(in, p.min_depth_m, path);
+  get(in, p.max_depth_m, path);
+  get(in, min_points, path);
+  get(in, p.covariance_floor_m2, path);
+  p.num_levels = levels;
+  p.min_points = min_points;
+  ObjectModel model(p);  // validates the parameters
+  std::uint64_t n = 0;
+  get(in, n, path);
+  if (n > (1ull << 32))
+    throw std::runtime_error("object model " + path + ": implausible point count " + std::to_string(n));
+  model.points.resize(n);
+  for (ModelPoint& q : model.points) {
+    for (int i = 0; i < 3; ++i) get(in, q.position_m[i], path);
+    in.read(reinterpret_cast<char*>(q.rgb), 3);
+    for (int i = 0; i < 3; ++i) get(in, q.sensor_m[i], path);
+    get(in, q.level, path);
+  }
+  std::uint32_t dsize = 0;
+  std::uint64_t nf = 0;
+  get(in, dsize, path);
+  get(in, nf, path);
+  if (dsize > 4096 || nf > (1ull << 28))
+    throw std::runtime_error("object model " + path + ": implausible feature table " + std::to_string(nf) +
+                             " x " + std::to_string(dsize));
+  model.features.resize(nf);
+  for (ModelFeature& f : model.features) {
+    for (int i = 0; i < 3; ++i) get(in, f.position_m[i], path);
+    f.descriptor.resize(dsize);
+    in.read(reinterpret_cast<char*>(f.descriptor.data()), dsize * sizeof(float));
+    if (!in) throw std::runtime_error("object model " + path + ": truncated file");
+  }
+  model.rebuild_map();
+  return model;
+}
+
+}  // namespace cocarry

@@ -1,0 +1,53 @@
+#pragma once
+// A learned object model: the surfel map of the object (object frame) and SIFT features
+// attached to 3D points on it, for global registration.
+//
+// File format (save_object_model / load_object_model), little-endian binary:
+//   "COCARRY-OBJECT-MODEL" (20 bytes), uint32 version = 1
+//   SurfelMapParams: float64 min_resolution_m, int32 num_levels, float64 lambda,
+//     float64 min_depth_m, float64 max_depth_m, int32 min_points, float64 covariance_floor_m2
+//   uint64 n_points, then n_points x (float32 x, y, z [m, object frame], uint8 r, g, b,
+//     float32 sensor x, y, z [m, object frame], int32 level): the inserted points, from
+//     which load() rebuilds the surfel map exactly (insertion is deterministic)
+//   uint32 descriptor_size (128 for SIFT), uint64 n_features, then n_features x
+//     (float32 x, y, z [m, object frame], float32 descriptor[descriptor_size])
+// Points are kept (not only the surfels) so that a model can be extended with more views
+// and rebuilt with other map parameters.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/perception/surfel_map.hpp"
+
+namespace cocarry {
+
+struct ModelFeature {
+  Eigen::Vector3f position_m = Eigen::Vector3f::Zero();  // object frame
+  std::vector<float> descriptor;                         // SIFT: 128 floats
+};
+
+// One inserted point, kept for saving and rebuilding.
+struct ModelPoint {
+  Eigen::Vector3f position_m = Eigen::Vector3f::Zero();
+  std::uint8_t rgb[3] = {0, 0, 0};
+  Eigen::Vector3f sensor_m = Eigen::Vector3f::Zero();
+  std::int32_t level = 0;
+};
+
+struct ObjectModel {
+  explicit ObjectModel(const SurfelMapParams& params = {}) : map(params) {}
+  SurfelMap map;                   // finalised surfel map, object frame
+  std::vector<ModelPoint> points;  // what went into the map
+  std::vector<ModelFeature> features;
+  // Rebuilds map from points (and finalises it).
+  void rebuild_map();
+};
+
+// Throws std::runtime_error naming the file on I/O errors or a malformed file.
+void save_object_model(const ObjectModel& model, const std::string& path);
+ObjectModel load_object_model(const std::string& path);
+
+}  // namespace cocarry

@@ -1,0 +1,352 @@
+#include "core/perception/surfel_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <Eigen/Eigenvalues>
+
+namespace cocarry {
+namespace {
+
+constexpr std::uint64_t kEmptyKey = ~std::uint64_t{0};
+constexpr int kKeyBits = 20;
+constexpr int kKeyOffset = 1 << (kKeyBits - 1);
+constexpr std::uint64_t kKeyMask = (std::uint64_t{1} << kKeyBits) - 1;
+
+std::size_t hash_of(std::uint64_t k) {
+  // splitmix64 finaliser: cheap and mixes all bits into the low ones used as index.
+  k ^= k >> 30;
+  k *= 0xbf58476d1ce4e5b9ULL;
+  k ^= k >> 27;
+  k *= 0x94d049bb133111ebULL;
+  k ^= k >> 31;
+  return static_cast<std::size_t>(k);
+}
+
+// Best-aligned axis direction index of a vector.
+int direction_of(const Eigen::Vector3d& v) {
+  const Eigen::Vector3d a = v.cwiseAbs();
+  if (a.x() >= a.y() && a.x() >= a.z()) return v.x() >= 0 ? 0 : 1;
+  if (a.y() >= a.z()) return v.y() >= 0 ? 2 : 3;
+  return v.z() >= 0 ? 4 : 5;
+}
+
+// Adds x x^T to the upper triangle only (the lower one is filled at finalisation).
+inline void add_point_stats(SurfelStats& s, const Eigen::Matrix<double, 6, 1>& x,
+                            const Eigen::Vector3d& view) {
+  s.count += 1;
+  s.sum += x;
+  s.view_sum += view;
+  for (int c = 0; c < 6; ++c)
+    for (int r = 0; r <= c; ++r) s.sum_sq(r, c) += x[r] * x[c];
+}
+
+// Adds child statistics (relative to the child's centre) to a parent whose centre lies
+// at child_centre - offset, i.e. x_parent = x_child + offset in the position part.
+inline void add_shifted(SurfelStats& parent, const SurfelStats& child, const Eigen::Vector3d& offset) {
+  Eigen::Matrix<double, 6, 1> o = Eigen::Matrix<double, 6, 1>::Zero();
+  o.head<3>() = offset;
+  parent.count += child.count;
+  parent.sum += child.sum + child.count * o;
+  parent.view_sum += child.view_sum;
+  // sum (x + o)(x + o)^T = S + sum o^T + o sum^T + n o o^T (upper triangle)
+  for (int c = 0; c < 6; ++c)
+    for (int r = 0; r <= c; ++r)
+      parent.sum_sq(r, c) +=
+          child.sum_sq(r, c) + child.sum[r] * o[c] + o[r] * child.sum[c] + child.count * o[r] * o[c];
+}
+
+}  // namespace
+
+Eigen::Vector3d view_direction_axis(int direction) {
+  Eigen::Vector3d a = Eigen::Vector3d::Zero();
+  a[direction / 2] = (direction % 2 == 0) ? 1.0 : -1.0;
+  return a;
+}
+
+SurfelMap::SurfelMap(const SurfelMapParams& params) : params_(params) {
+  if (!(params_.min_resolution_m > 0))
+    throw std::invalid_argument("SurfelMapParams.min_resolution_m must be > 0, got " +
+                                std::to_string(params_.min_resolution_m));
+  if (!(params_.lambda > 0))
+    throw std::invalid_argument("SurfelMapParams.lambda must be > 0, got " + std::to_string(params_.lambda));
+  if (params_.num_levels < 1 || params_.num_levels > 12)
+    throw std::invalid_argument("SurfelMapParams.num_levels must be in 1..12, got " +
+                                std::to_string(params_.num_levels));
+  for (int l = 0; l < params_.num_levels; ++l)
+    level_resolution_m_.push_back(params_.min_resolution_m * (1 << l));
+  level_nodes_.resize(params_.num_levels);
+  rehash(4096);
+}
+
+int SurfelMap::finest_level_for_depth(double depth_m) const {
+  const double res = std::max(params_.min_resolution_m, 2.0 * params_.lambda * depth_m * depth_m);
+  // Smallest level whose voxel is at least res (1e-9 guards exact powers of two).
+  const int level = static_cast<int>(std::ceil(std::log2(res / params_.min_resolution_m) - 1e-9));
+  return std::clamp(level, 0, params_.num_levels - 1);
+}
+
+void SurfelMap::clear() {
+  nodes_.clear();
+  direct_.clear();
+  total_.clear();
+  surfels_.clear();
+  for (auto& l : level_nodes_) l.clear();
+  std::fill(hash_keys_.begin(), hash_keys_.end(), kEmptyKey);
+  num_points_ = 0;
+}
+
+std::uint64_t SurfelMap::pack(int level, const Eigen::Vector3i& key) {
+  return (static_cast<std::uint64_t>(level) << (3 * kKeyBits)) |
+         (static_cast<std::uint64_t>(key.x() + kKeyOffset) & kKeyMask) |
+         ((static_cast<std::uint64_t>(key.y() + kKeyOffset) & kKeyMask) << kKeyBits) |
+         ((static_cast<std::uint64_t>(key.z() + kKeyOffset) & kKeyMask) << (2 * kKeyBits));
+}
+
+void SurfelMap::rehash(std::size_t capacity) {
+  hash_keys_.assign(capacity, kEmptyKey);
+  hash_values_.assign(capacity, -1);
+  hash_mask_ = capacity - 1;
+  for (int i = 0; i < static_cast<int>(nodes_.size()); ++i) {
+    const std::uint64_t k = pack(nodes_[i].level, nodes_[i].key);
+    std::size_t h = hash_of(k) & hash_mask_;
+    while (hash_keys_[h] != kEmptyKey) h = (h + 1) & hash_mask_;
+    hash_keys_[h] = k;
+    hash_values_[h] = i;
+  }
+}
+
+Eigen::Vector3i SurfelMap::key_of(int level, const Eigen::Vector3d& p_m) const {
+  const double inv = 1.0 / level_resolution_m_[level];
+  return {static_cast<int>(std::floor(p_m.x() * inv)), static_cast<int>(std::floor(p_m.y() * inv)),
+          static_cast<int>(std::floor(p_m.z() * inv))};
+}
+
+Eigen::Vector3d SurfelMap::node_centre(const SurfelNode& node) const {
+  return (node.key.cast<double>() + Eigen::Vector3d::Constant(0.5)) * level_resolution_m_[node.level];
+}
+
+int SurfelMap::find_node(int level, const Eigen::Vector3i& key) const {
+  const std::uint64_t k = pack(level, key);
+  std::size_t h = hash_of(k) & hash_mask_;
+  while (true) {
+    const std::uint64_t stored = hash_keys_[h];
+    if (stored == k) return hash_values_[h];
+    if (stored == kEmptyKey) return -1;
+    h = (h + 1) & hash_mask_;
+  }
+}
+
+int SurfelMap::find_node(int level, const Eigen::Vector3d& p_m) const {
+  return find_node(level, key_of(level, p_m));
+}
+
+int SurfelMap::get_or_create_node(int level, const Eigen::Vector3i& key) {
+  const std::uint64_t k = pack(level, key);
+  std::size_t h = hash_of(k) & hash_mask_;
+  while (true) {
+    const std::uint64_t stored = hash_keys_[h];
+    if (stored == k) return hash_values_[h];
+    if (stored == kEmptyKey) break;
+    h = (h + 1) & hash_mask_;
+  }
+  const int index = static_cast<int>(nodes_.size());
+  SurfelNode node;
+  node.key = key;
+  node.level = level;
+  nodes_.push_back(node);
+  level_nodes_[level].push_back(index);
+  hash_keys_[h] = k;
+  hash_values_[h] = index;
+  if (nodes_.size() * 2 > hash_keys_.size()) rehash(hash_keys_.size() * 2);
+  return index;
+}
+
+int SurfelMap::get_or_create_surfel(int node, int direction) {
+  int& s = nodes_[node].surfels[direction];
+  if (s < 0) {
+    s = static_cast<int>(direct_.size());
+    direct_.emplace_back();
+  }
+  return s;
+}
+
+void SurfelMap::add_point(const Eigen::Vector3d& p_m, const Eigen::Vector3d& lab,
+                          const Eigen::Vector3d& sensor_origin_m, int level) {
+  level = std::clamp(level, 0, params_.num_levels - 1);
+  const int node = get_or_create_node(level, key_of(level, p_m));
+  const Eigen::Vector3d view = sensor_origin_m - p_m;
+  const int s = get_or_create_surfel(node, direction_of(view));
+  Eigen::Matrix<double, 6, 1> x;
+  x.head<3>() = p_m - node_centre(nodes_[node]);
+  x.tail<3>() = lab;
+  add_point_stats(direct_[s], x, view.normalized());
+  ++num_points_;
+}
+
+void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map_camera,
+                          const SurfelInsertOptions& options) {
+  const CameraIntrinsics& K = frame.intrinsics;
+  const int w = K.width, h = K.height;
+  if (static_cast<int>(frame.depth_m.size()) < w * h || static_cast<int>(frame.rgb.size()) < 3 * w * h)
+    return;
+  const int stride = std::max(1, options.pixel_stride);
+  row_keys_.assign(w, kEmptyKey);
+  row_nodes_.assign(w, -1);
+  const Eigen::Matrix3d R = T_map_camera.linear();
+  const Eigen::Vector3d origin = T_map_camera.translation();
+  const Eigen::Isometry3d T_box_camera = options.T_box_map * T_map_camera;
+  const double ifx = 1.0 / K.fx, ify = 1.0 / K.fy;
+  for (int v = 0; v < h; v += stride) {
+    std::uint64_t left_key = kEmptyKey;
+    int left_node = -1;
+    for (int u = 0; u < w; u += stride) {
+      const int i = v * w + u;
+      const float z = frame.depth_m[i];
+      if (!(z >= params_.min_depth_m && z <= params_.max_depth_m)) continue;
+      if (options.mask && options.mask[i] == 0) continue;
+      const Eigen::Vector3d p_c((u - K.cx) * ifx * z, (v - K.cy) * ify * z, z);
+      if (options.crop) {
+        const Eigen::Vector3d p_b = T_box_camera * p_c;
+        if ((p_b.array() < options.box_min_m.array()).any() ||
+            (p_b.array() > options.box_max_m.array()).any())
+          continue;
+      }
+      const Eigen::Vector3d p = R * p_c + origin;
+      const int level = finest_level_for_depth(z);
+      const Eigen::Vector3i key = key_of(level, p);
+      const std::uint64_t k = pack(level, key);
+      int node;
+      if (k == left_key) {
+        node = left_node;
+      } else if (k == row_keys_[u]) {
+        node = row_nodes_[u];
+      } else {
+        node = get_or_create_node(level, key);
+      }
+      left_key = k;
+      left_node = node;
+      row_keys_[u] = k;
+      row_nodes_[u] = node;
+      const Eigen::Vector3d view = origin - p;
+      const int s = get_or_create_surfel(node, direction_of(view));
+      const std::uint8_t* c = &frame.rgb[3 * i];
+      Eigen::Matrix<double, 6, 1> x;
+      x.head<3>() = p - node_centre(nodes_[node]);
+      x.tail<3>() = rgb_to_lab(c[0], c[1], c[2]);
+      add_point_stats(direct_[s], x, view / view.norm());
+      ++num_points_;
+    }
+  }
+}
+
+void SurfelMap::finalize() {
+  // Create all ancestors first (this may grow the pools), then accumulate level by level.
+  for (int l = 0; l + 1 < params_.num_levels; ++l) {
+    for (std::size_t j = 0; j < level_nodes_[l].size(); ++j) {
+      const int n = level_nodes_[l][j];
+      const Eigen::Vector3i parent_key(nodes_[n].key.x() >> 1, nodes_[n].key.y() >> 1,
+                                       nodes_[n].key.z() >> 1);
+      const int p = get_or_create_node(l + 1, parent_key);
+      nodes_[n].parent = p;
+      for (int d = 0; d < 6; ++d)
+        if (nodes_[n].surfels[d] >= 0) get_or_create_surfel(p, d);
+    }
+  }
+  total_.assign(direct_.begin(), direct_.end());
+  for (int l = 0; l + 1 < params_.num_levels; ++l) {
+    for (const int n : level_nodes_[l]) {
+      const SurfelNode& node = nodes_[n];
+      const SurfelNode& parent = nodes_[node.parent];
+      const Eigen::Vector3d offset = node_centre(node) - node_centre(parent);
+      for (int d = 0; d < 6; ++d)
+        if (node.surfels[d] >= 0) add_shifted(total_[parent.surfels[d]], total_[node.surfels[d]], offset);
+    }
+  }
+  surfels_.resize(total_.size());
+  for (const SurfelNode& node : nodes_) {
+    const Eigen::Vector3d centre = node_centre(node);
+    for (int d = 0; d < 6; ++d) {
+      const int s = node.surfels[d];
+      if (s < 0) continue;
+      const SurfelStats& st = total_[s];
+      Surfel& out = surfels_[s];
+      out.level = node.level;
+      out.direction = d;
+      out.count = st.count;
+      out.valid = st.count >= std::max(1, params_.min_points);
+      if (st.count < 1) continue;
+      const Eigen::Matrix<double, 6, 1> mean = st.sum / st.count;
+      Eigen::Matrix<double, 6, 6> cov = st.sum_sq.selfadjointView<Eigen::Upper>();
+      cov = cov / st.count - mean * mean.transpose();
+      out.mean_m = mean.head<3>() + centre;
+      out.colour = mean.tail<3>();
+      out.cov_m2 = cov.topLeftCorner<3, 3>() + params_.covariance_floor_m2 * Eigen::Matrix3d::Identity();
+      out.colour_cov = cov.bottomRightCorner<3, 3>();
+      out.cross_cov = cov.topRightCorner<3, 3>();
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+      es.computeDirect(out.cov_m2);
+      out.view_dir =
+          st.view_sum.norm() > 0 ? Eigen::Vector3d(st.view_sum.normalized()) : view_direction_axis(d);
+      Eigen::Vector3d n = es.eigenvectors().col(0);
+      if (n.dot(out.view_dir) < 0) n = -n;
+      out.normal = n;
+    }
+  }
+}
+
+int SurfelMap::num_valid_surfels() const {
+  int n = 0;
+  for (const Surfel& s : surfels_) n += s.valid ? 1 : 0;
+  return n;
+}
+
+void SurfelMap::bounds(Eigen::Vector3d& min_m, Eigen::Vector3d& max_m) const {
+  min_m = Eigen::Vector3d::Constant(1e300);
+  max_m = Eigen::Vector3d::Constant(-1e300);
+  for (const Surfel& s : surfels_) {
+    if (!s.valid) continue;
+    min_m = min_m.cwiseMin(s.mean_m);
+    max_m = max_m.cwiseMax(s.mean_m);
+  }
+  if (min_m.x() > max_m.x()) min_m = max_m = Eigen::Vector3d::Zero();
+}
+
+std::string SurfelMap::to_json(int min_level, int max_level) const {
+  std::ostringstream os;
+  os.precision(5);
+  os << "{\"colour_space\":\"L-alpha-beta\",\"levels\":[";
+  bool first_level = true;
+  for (int l = std::max(0, min_level); l <= std::min(max_level, params_.num_levels - 1); ++l) {
+    if (!first_level) os << ',';
+    first_level = false;
+    os << "{\"resolution_m\":" << level_resolution_m_[l] << ",\"surfels\":[";
+    bool first = true;
+    for (const int n : level_nodes_[l]) {
+      for (const int s : nodes_[n].surfels) {
+        if (s < 0 || !surfels_[s].valid) continue;
+        const Surfel& sf = surfels_[s];
+        // Back to RGB for display: inverse of the L-alpha-beta map (exact for
+        // r >= g >= b orderings is not needed; a least-squares inverse is enough here).
+        const double L = sf.colour[0], a = sf.colour[1], b = sf.colour[2];
+        const double g_minus_b = b / 0.8660254037844386;
+        double r = L + (2.0 / 3.0) * a, g = L - a / 3.0 + 0.5 * g_minus_b, bl = L - a / 3.0 - 0.5 * g_minus_b;
+        auto to8 = [](double x) { return static_cast<int>(std::lround(std::clamp(x, 0.0, 1.0) * 255)); };
+        if (!first) os << ',';
+        first = false;
+        os << "{\"mean\":[" << sf.mean_m.x() << ',' << sf.mean_m.y() << ',' << sf.mean_m.z()
+           << "],\"normal\":[" << sf.normal.x() << ',' << sf.normal.y() << ',' << sf.normal.z()
+           << "],\"rgb\":[" << to8(r) << ',' << to8(g) << ',' << to8(bl)
+           << "],\"size_m\":" << level_resolution_m_[l] << ",\"count\":" << static_cast<long>(sf.count)
+           << '}';
+      }
+    }
+    os << "]}";
+  }
+  os << "]}";
+  return os.str();
+}
+
+}  // namespace cocarry
