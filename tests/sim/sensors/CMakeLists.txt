@@ -1,1 +1,20 @@
 # tests for sim/sensors
+cocarry_test(test_sim_sensors
+  test_rgbd_renderer.cpp
+  test_laser_renderer.cpp
+  test_tum_writer.cpp
+  test_world_scene.cpp
+  test_worker_pool.cpp
+  LIBS cocarry_sim_sensors
+  LABELS sim)
+
+
+# The sensors on the real world simulation: separate, so that the sensor tests above
+# build and run without sim/world.
+cocarry_test(test_sim_sensors_world
+  test_world_integration.cpp
+  LIBS cocarry_sim_sensors cocarry_sim_world cocarry_hw
+  LABELS sim)
+
+cocarry_bench(bench_sensors bench_sensors.cpp
+  LIBS cocarry_sim_sensors cocarry_sim_world cocarry_hw benchmark::benchmark)

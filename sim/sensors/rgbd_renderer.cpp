@@ -1,0 +1,354 @@
+#include "sim/sensors/rgbd_renderer.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "sim/sensors/pixel_noise.hpp"
+#include "sim/sensors/scene_internal.hpp"
+#include "sim/sensors/worker_pool.hpp"
+
+namespace cocarry::sim {
+
+namespace {
+
+constexpr int kTileW = 4;
+constexpr int kTileH = 2;
+constexpr int kTileRowsPerChunk = 2;
+constexpr int kRowsPerChunk = 4;
+constexpr float kShadowTfar = 0.999f;  // stop the projector ray just short of the lit point
+constexpr unsigned kInvalid = RTC_INVALID_GEOMETRY_ID;
+
+enum PixelState : std::uint8_t { kNoDepth = 0, kCandidate = 1, kShadowed = 2 };
+
+void init_ray(RTCRay8& r, int k, const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tfar,
+              unsigned mask) {
+  r.org_x[k] = o.x();
+  r.org_y[k] = o.y();
+  r.org_z[k] = o.z();
+  r.dir_x[k] = d.x();
+  r.dir_y[k] = d.y();
+  r.dir_z[k] = d.z();
+  r.tnear[k] = 0.0f;
+  r.tfar[k] = tfar;
+  r.time[k] = 0.0f;
+  r.mask[k] = mask;
+  r.id[k] = static_cast<unsigned>(k);
+  r.flags[k] = 0;
+}
+
+RTCIntersectContext coherent_context() {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  return ctx;
+}
+
+}  // namespace
+
+struct RgbdRenderer::FrameSetup {
+  Eigen::Matrix3f R_world_camera;
+  Eigen::Vector3f origin_world;
+  Eigen::Vector3f projector_world;
+  double stamp_s = 0;
+  std::uint64_t frame_index = 0;
+  std::uint64_t frame_noise_key = 0;
+  float fb_per_step = 0;  // ir focal * baseline / disparity step [m]
+  float cos_max_incidence = 0;
+};
+
+CameraIntrinsics kinect_intrinsics(const KinectParams& p) {
+  CameraIntrinsics k;
+  k.width = p.width;
+  k.height = p.height;
+  const double s = static_cast<double>(p.width) / 640.0;
+  k.fx = p.fx_640_px * s;
+  k.fy = p.fy_640_px * s;
+  // Scale about pixel corners: pixel centres sit at integer coordinates.
+  k.cx = (p.cx_640_px + 0.5) * s - 0.5;
+  k.cy = (p.cy_640_px + 0.5) * s - 0.5;
+  return k;
+}
+
+RgbdRenderer::RgbdRenderer(const RgbdRendererParams& params) : params_(params) {
+  const KinectParams& k = params.kinect;
+  if (k.width <= 0 || k.height <= 0 || k.width % kTileW != 0 || k.height % kTileH != 0)
+    throw std::invalid_argument("RgbdRenderer: size must be a positive multiple of 4x2, got " +
+                                std::to_string(k.width) + "x" + std::to_string(k.height));
+  if (!(k.min_depth_m > 0 && k.max_depth_m > k.min_depth_m))
+    throw std::invalid_argument("RgbdRenderer: need 0 < min_depth_m < max_depth_m, got " +
+                                std::to_string(k.min_depth_m) + ", " + std::to_string(k.max_depth_m));
+  if (!(k.baseline_m > 0 && k.ir_focal_px > 0 && k.disparity_step_px > 0))
+    throw std::invalid_argument(
+        "RgbdRenderer: baseline, IR focal length and disparity step must be positive");
+  if (params.threads < 1)
+    throw std::invalid_argument("RgbdRenderer: threads must be >= 1, got " + std::to_string(params.threads));
+  intrinsics_ = kinect_intrinsics(k);
+  pool_ = std::make_unique<WorkerPool>(params.threads);
+  const std::size_t n = static_cast<std::size_t>(k.width) * static_cast<std::size_t>(k.height);
+  ideal_depth_m_.assign(n, 0.0f);
+  cos_incidence_.assign(n, 0.0f);
+  state_.assign(n, kNoDepth);
+  ray_x_.resize(static_cast<std::size_t>(k.width));
+  ray_y_.resize(static_cast<std::size_t>(k.height));
+  for (int x = 0; x < k.width; ++x)
+    ray_x_[static_cast<std::size_t>(x)] = static_cast<float>((x - intrinsics_.cx) / intrinsics_.fx);
+  for (int y = 0; y < k.height; ++y)
+    ray_y_[static_cast<std::size_t>(y)] = static_cast<float>((y - intrinsics_.cy) / intrinsics_.fy);
+  inv_ray_norm_.resize(n);
+  for (int y = 0; y < k.height; ++y)
+    for (int x = 0; x < k.width; ++x) {
+      const double rx = ray_x_[static_cast<std::size_t>(x)], ry = ray_y_[static_cast<std::size_t>(y)];
+      inv_ray_norm_[static_cast<std::size_t>(y * k.width + x)] =
+          static_cast<float>(1.0 / std::sqrt(rx * rx + ry * ry + 1.0));
+    }
+  // Offsets -k..k px of the rounded lateral jitter N(0, sigma): offset i is drawn when
+  // a 16-bit uniform lies between thresholds i-1 and i, at Phi((i - k - 1/2) / sigma).
+  const double sigma_px = k.lateral_sigma_640_px * k.width / 640.0;
+  lateral_ = k.noise && sigma_px > 0;
+  for (int i = 0; i < 2 * kMaxLateralShift; ++i) {
+    const double edge_px = i - kMaxLateralShift + 0.5;
+    const double cdf = sigma_px > 0 ? 0.5 * std::erfc(-edge_px / (sigma_px * std::numbers::sqrt2)) : 0.5;
+    lateral_thresholds_[static_cast<std::size_t>(i)] = static_cast<std::uint32_t>(std::lround(cdf * 65536.0));
+  }
+  // theta^2 / (pi/2 - theta)^2 of Nguyen's model, tabulated over cos(theta); the
+  // grazing limit keeps theta well below pi/2.
+  incidence_term_.resize(kIncidenceLutMax + 1);
+  for (int i = 0; i <= kIncidenceLutMax; ++i) {
+    const double theta = std::acos(std::max(static_cast<double>(i) / kIncidenceLutMax, std::cos(1.55)));
+    const double a = theta / (std::numbers::pi / 2 - theta);
+    incidence_term_[static_cast<std::size_t>(i)] = static_cast<float>(a * a);
+  }
+}
+
+RgbdRenderer::~RgbdRenderer() = default;
+
+int RgbdRenderer::threads() const { return pool_->threads(); }
+
+void RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f, int tile_row, RgbdFrame& out) {
+  const detail::SceneImpl& s = scene.impl();
+  const KinectParams& kp = params_.kinect;
+  const int w = kp.width;
+  const float min_z = static_cast<float>(kp.min_depth_m), max_z = static_cast<float>(kp.max_depth_m);
+  const Eigen::Vector3f light = Eigen::Vector3f(0.3f, 0.2f, 1.0f).normalized();
+  RTCIntersectContext ctx = coherent_context();
+  alignas(32) RTCRayHit8 rh;
+  alignas(32) RTCRay8 shadow;
+  alignas(32) int valid[8];
+  alignas(32) int shadow_valid[8];
+  int index[8];
+  for (int tx = 0; tx < w / kTileW; ++tx) {
+    for (int k = 0; k < 8; ++k) {
+      const int x = tx * kTileW + (k & 3), y = tile_row * kTileH + (k >> 2);
+      const int idx = y * w + x;
+      index[k] = idx;
+      const float rx = ray_x_[static_cast<std::size_t>(x)], ry = ray_y_[static_cast<std::size_t>(y)];
+      // Direction with unit z in the camera frame, so the hit distance t is the depth.
+      const Eigen::Vector3f d = f.R_world_camera * Eigen::Vector3f(rx, ry, 1.0f);
+      init_ray(rh.ray, k, f.origin_world, d, std::numeric_limits<float>::infinity(), params_.ray_mask);
+      rh.hit.geomID[k] = kInvalid;
+      rh.hit.instID[0][k] = kInvalid;
+      valid[k] = -1;
+    }
+    rtcIntersect8(valid, s.top, &ctx, &rh);
+    bool any_shadow = false;
+    for (int k = 0; k < 8; ++k) {
+      const int idx = index[k];
+      std::uint8_t* rgb = out.rgb.data() + 3 * static_cast<std::size_t>(idx);
+      shadow_valid[k] = 0;
+      if (rh.hit.geomID[k] == kInvalid) {
+        rgb[0] = rgb[1] = rgb[2] = 0;
+        ideal_depth_m_[static_cast<std::size_t>(idx)] = 0.0f;
+        state_[static_cast<std::size_t>(idx)] = kNoDepth;
+        continue;
+      }
+      const detail::SurfaceSample surf = detail::surface_at(s, rh.hit.instID[0][k], rh.hit.geomID[k],
+                                                            rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k]);
+      const Eigen::Vector3f d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
+      const float z = rh.ray.tfar[k];
+      const float cos_i = std::abs(surf.normal_world.dot(d)) * inv_ray_norm_[static_cast<std::size_t>(idx)];
+      // Simple shading: ambient, a fixed light from above and a head lamp term.
+      const float shade = 0.35f + 0.35f * std::abs(surf.normal_world.dot(light)) + 0.3f * cos_i;
+      rgb[0] = static_cast<std::uint8_t>(static_cast<float>(surf.albedo.r) * shade);
+      rgb[1] = static_cast<std::uint8_t>(static_cast<float>(surf.albedo.g) * shade);
+      rgb[2] = static_cast<std::uint8_t>(static_cast<float>(surf.albedo.b) * shade);
+      ideal_depth_m_[static_cast<std::size_t>(idx)] = z;
+      cos_incidence_[static_cast<std::size_t>(idx)] = cos_i;
+      const bool candidate = z >= min_z && z <= max_z && cos_i >= f.cos_max_incidence;
+      state_[static_cast<std::size_t>(idx)] = candidate ? kCandidate : kNoDepth;
+      if (candidate && kp.shadows) {
+        const Eigen::Vector3f hit = f.origin_world + z * d;
+        init_ray(shadow, k, f.projector_world, hit - f.projector_world, kShadowTfar, params_.ray_mask);
+        shadow_valid[k] = -1;
+        any_shadow = true;
+      }
+    }
+    if (!any_shadow) continue;
+    rtcOccluded8(shadow_valid, s.top, &ctx, &shadow);
+    for (int k = 0; k < 8; ++k)
+      if (shadow_valid[k] && shadow.tfar[k] < 0.0f) state_[static_cast<std::size_t>(index[k])] = kShadowed;
+  }
+}
+
+void RgbdRenderer::finish_row(const FrameSetup& f, int y, RgbdFrame& out) {
+  const KinectParams& kp = params_.kinect;
+  const int w = kp.width, h = kp.height;
+  const float frac = static_cast<float>(kp.discontinuity_fraction);
+  for (int x = 0; x < w; ++x) {
+    const std::size_t idx = static_cast<std::size_t>(y * w + x);
+    float& out_z = out.depth_m[idx];
+    out_z = 0.0f;
+    // Lateral noise: the pixel reports the depth measured at a jittered image position
+    // (nearest traced pixel), so depth edges wander while the colour image stays put.
+    std::size_t src = idx;
+    int sx = x, sy = y;
+    if (lateral_) {
+      // Lateral noise: the pixel reports the depth measured at a jittered image
+      // position, rounded to the nearest traced pixel, so depth edges wander while the
+      // colour image stays put. The rounded Gaussian offset comes straight from 16-bit
+      // uniforms and a threshold table (no float maths, no branch).
+      const std::uint64_t key = noise_key(f.frame_noise_key, idx, 0);
+      const auto ux = static_cast<std::uint32_t>(key & 0xffff),
+                 uy = static_cast<std::uint32_t>((key >> 16) & 0xffff);
+      int dx = -kMaxLateralShift, dy = -kMaxLateralShift;
+      for (std::uint32_t t : lateral_thresholds_) {
+        dx += ux >= t;
+        dy += uy >= t;
+      }
+      sx = std::clamp(x + dx, 0, w - 1);
+      sy = std::clamp(y + dy, 0, h - 1);
+      src = static_cast<std::size_t>(sy * w + sx);
+    }
+    if (state_[src] != kCandidate) continue;
+    const float z = ideal_depth_m_[src];
+    // Behind an occluding edge: some 4-neighbour is markedly nearer.
+    const float limit = z * (1.0f - frac);
+    const auto nearer = [&](std::size_t n) {
+      const float zn = ideal_depth_m_[n];
+      return zn > 0.0f && zn < limit;
+    };
+    if ((sx > 0 && nearer(src - 1)) || (sx + 1 < w && nearer(src + 1)) ||
+        (sy > 0 && nearer(src - static_cast<std::size_t>(w))) ||
+        (sy + 1 < h && nearer(src + static_cast<std::size_t>(w))))
+      continue;
+    float zm = z;
+    if (kp.noise) {
+      // kinect_axial_sigma_m with the incidence term from a table over cos(theta).
+      const float ci = std::min(1.0f, cos_incidence_[src]);
+      const float angle_term = incidence_term_[static_cast<std::size_t>(ci * kIncidenceLutMax + 0.5f)];
+      const float dz = z - 0.4f;
+      const float sigma = 0.0012f + 0.0019f * dz * dz + 0.0001f / std::sqrt(z) * angle_term;
+      zm += sigma * normal_from_key(noise_key(f.frame_noise_key, idx, 1));
+    }
+    if (kp.quantise) {
+      // kinect_quantise_depth_m in float: disparity in steps, rounded (positive, so
+      // truncating d + 0.5 rounds), back to depth.
+      const float steps = static_cast<float>(static_cast<int>(f.fb_per_step / zm + 0.5f));
+      zm = steps > 0.0f ? f.fb_per_step / steps : 0.0f;
+    }
+    out_z = zm;
+  }
+}
+
+void RgbdRenderer::render(const Scene& scene, const Eigen::Isometry3d& T_world_camera, double stamp_s,
+                          std::uint64_t frame_index, RgbdFrame& out) {
+  const KinectParams& kp = params_.kinect;
+  const std::size_t n = static_cast<std::size_t>(kp.width) * static_cast<std::size_t>(kp.height);
+  out.stamp_s = stamp_s;
+  out.intrinsics = intrinsics_;
+  if (out.rgb.size() != 3 * n) out.rgb.resize(3 * n);
+  if (out.depth_m.size() != n) out.depth_m.resize(n);
+
+  FrameSetup f;
+  f.R_world_camera = T_world_camera.linear().cast<float>();
+  f.origin_world = T_world_camera.translation().cast<float>();
+  f.projector_world =
+      (T_world_camera * Eigen::Vector3d(kp.projector_x_m, kp.projector_y_m, kp.projector_z_m)).cast<float>();
+  f.stamp_s = stamp_s;
+  f.frame_index = frame_index;
+  f.frame_noise_key = frame_key(params_.seed, frame_index);
+  f.fb_per_step = static_cast<float>(kp.ir_focal_px * kp.baseline_m / kp.disparity_step_px);
+  f.cos_max_incidence = static_cast<float>(std::cos(kp.max_incidence_rad));
+
+  const int tile_rows = kp.height / kTileH;
+  const int height = kp.height;
+  // Two passes: the edge test needs the neighbours' depth, which other workers trace.
+  auto trace = [&](int chunk) {
+    const int c = chunk * kTileRowsPerChunk;
+    for (int r = c; r < std::min(c + kTileRowsPerChunk, tile_rows); ++r) trace_tile_row(scene, f, r, out);
+  };
+  pool_->run((tile_rows + kTileRowsPerChunk - 1) / kTileRowsPerChunk, trace);
+  auto finish = [&](int chunk) {
+    const int c = chunk * kRowsPerChunk;
+    for (int y = c; y < std::min(c + kRowsPerChunk, height); ++y) finish_row(f, y, out);
+  };
+  pool_->run((height + kRowsPerChunk - 1) / kRowsPerChunk, finish);
+}
+
+void RgbdRenderer::raw_tile_row(const Scene& scene, const FrameSetup& f, int tile_row,
+                                RawPacketCount& count) {
+  const detail::SceneImpl& s = scene.impl();
+  const KinectParams& kp = params_.kinect;
+  const float min_z = static_cast<float>(kp.min_depth_m), max_z = static_cast<float>(kp.max_depth_m);
+  RTCIntersectContext ctx = coherent_context();
+  alignas(32) RTCRayHit8 rh;
+  alignas(32) RTCRay8 shadow;
+  alignas(32) int valid[8];
+  alignas(32) int shadow_valid[8];
+  for (int tx = 0; tx < kp.width / kTileW; ++tx) {
+    for (int k = 0; k < 8; ++k) {
+      const int x = tx * kTileW + (k & 3), y = tile_row * kTileH + (k >> 2);
+      const Eigen::Vector3f d = f.R_world_camera * Eigen::Vector3f(ray_x_[static_cast<std::size_t>(x)],
+                                                                   ray_y_[static_cast<std::size_t>(y)], 1.0f);
+      init_ray(rh.ray, k, f.origin_world, d, std::numeric_limits<float>::infinity(), params_.ray_mask);
+      rh.hit.geomID[k] = kInvalid;
+      rh.hit.instID[0][k] = kInvalid;
+      valid[k] = -1;
+    }
+    rtcIntersect8(valid, s.top, &ctx, &rh);
+    bool any = false;
+    for (int k = 0; k < 8; ++k) {
+      shadow_valid[k] = 0;
+      if (rh.hit.geomID[k] == kInvalid) continue;
+      ++count.camera_hits;
+      const float z = rh.ray.tfar[k];
+      if (z < min_z || z > max_z) continue;
+      const Eigen::Vector3f d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
+      const Eigen::Vector3f hit = f.origin_world + z * d;
+      init_ray(shadow, k, f.projector_world, hit - f.projector_world, kShadowTfar, params_.ray_mask);
+      shadow_valid[k] = -1;
+      ++count.projector_rays;
+      any = true;
+    }
+    count.camera_rays += 8;
+    if (any) rtcOccluded8(shadow_valid, s.top, &ctx, &shadow);
+  }
+}
+
+RgbdRenderer::RawPacketCount RgbdRenderer::cast_raw_packets(const Scene& scene,
+                                                            const Eigen::Isometry3d& T_world_camera) {
+  const KinectParams& kp = params_.kinect;
+  FrameSetup f;
+  f.R_world_camera = T_world_camera.linear().cast<float>();
+  f.origin_world = T_world_camera.translation().cast<float>();
+  f.projector_world =
+      (T_world_camera * Eigen::Vector3d(kp.projector_x_m, kp.projector_y_m, kp.projector_z_m)).cast<float>();
+  const int tile_rows = kp.height / kTileH;
+  std::atomic<std::size_t> camera_rays{0}, camera_hits{0}, projector_rays{0};
+  auto job = [&](int chunk) {
+    RawPacketCount n;
+    const int c = chunk * kTileRowsPerChunk;
+    for (int r = c; r < std::min(c + kTileRowsPerChunk, tile_rows); ++r) raw_tile_row(scene, f, r, n);
+    camera_rays.fetch_add(n.camera_rays, std::memory_order_relaxed);
+    camera_hits.fetch_add(n.camera_hits, std::memory_order_relaxed);
+    projector_rays.fetch_add(n.projector_rays, std::memory_order_relaxed);
+  };
+  pool_->run((tile_rows + kTileRowsPerChunk - 1) / kTileRowsPerChunk, job);
+  return {camera_rays.load(), camera_hits.load(), projector_rays.load()};
+}
+
+}  // namespace cocarry::sim

@@ -1,0 +1,82 @@
+#pragma once
+// Ray-cast Kinect v1: registered colour and depth of a Scene, with the error model of
+// kinect_model.hpp. Primary rays go in 8-wide coherent packets over 4x2 pixel tiles,
+// then one 8-wide packet of shadow rays toward the IR projector; then a second pass
+// removes pixels behind depth edges and adds noise and quantisation. Noise is a pure
+// function of (seed, frame_index, pixel), so frames do not depend on thread count.
+// One renderer renders one frame at a time (it owns its workspace and worker threads);
+// use one renderer per camera.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "core/devices/devices.hpp"
+#include "sim/sensors/kinect_model.hpp"
+#include "sim/sensors/scene.hpp"
+
+namespace cocarry::sim {
+
+struct RgbdRendererParams {
+  KinectParams kinect;
+  int threads = 2;  // counting the calling thread
+  std::uint64_t seed = 1;
+  std::uint32_t ray_mask = kRayMaskCamera;  // bodies this camera sees
+};
+
+// Kinect intrinsics for a resolution: the 640x480 values scaled by width / 640.
+CameraIntrinsics kinect_intrinsics(const KinectParams& params);
+
+class WorkerPool;
+
+class RgbdRenderer {
+ public:
+  explicit RgbdRenderer(const RgbdRendererParams& params);  // throws on bad sizes or ranges
+  ~RgbdRenderer();
+  RgbdRenderer(const RgbdRenderer&) = delete;
+  RgbdRenderer& operator=(const RgbdRenderer&) = delete;
+
+  // Renders the committed scene seen from T_world_camera (optical frame: x right,
+  // y down, z forward). The pose is not stored in the frame: it stays with the caller
+  // as ground truth. `out` is resized on first use only.
+  void render(const Scene& scene, const Eigen::Isometry3d& T_world_camera, double stamp_s,
+              std::uint64_t frame_index, RgbdFrame& out);
+
+  // The Embree work alone, for benchmarks: the same camera rays and projector rays
+  // toward every hit in range, as 8-wide coherent packets
+  // on the same threads, with no shading, noise or output.
+  struct RawPacketCount {
+    std::size_t camera_rays = 0, camera_hits = 0, projector_rays = 0;
+  };
+  RawPacketCount cast_raw_packets(const Scene& scene, const Eigen::Isometry3d& T_world_camera);
+
+  const RgbdRendererParams& params() const { return params_; }
+  const CameraIntrinsics& intrinsics() const { return intrinsics_; }
+  int threads() const;
+
+ private:
+  struct FrameSetup;
+  void trace_tile_row(const Scene& scene, const FrameSetup& f, int tile_row, RgbdFrame& out);
+  void finish_row(const FrameSetup& f, int row, RgbdFrame& out);
+  void raw_tile_row(const Scene& scene, const FrameSetup& f, int tile_row, RawPacketCount& count);
+
+  RgbdRendererParams params_;
+  CameraIntrinsics intrinsics_;
+  std::unique_ptr<WorkerPool> pool_;
+  // Workspace, one entry per pixel, sized once.
+  std::vector<float> ideal_depth_m_;  // 0 = no surface
+  std::vector<float> cos_incidence_;
+  std::vector<std::uint8_t> state_;           // 0 = no depth, 1 = candidate, 2 = projector shadow
+  std::vector<float> ray_x_, ray_y_;          // normalised image coordinates per column / row
+  std::vector<float> inv_ray_norm_;           // per pixel: 1 / |(x, y, 1)| of its ray
+  static constexpr int kMaxLateralShift = 3;  // px; beyond is clipped
+  bool lateral_ = false;
+  std::array<std::uint32_t, 2 * kMaxLateralShift> lateral_thresholds_{};
+  static constexpr int kIncidenceLutMax = 1024;
+  std::vector<float> incidence_term_;  // indexed by round(cos(theta) * kIncidenceLutMax)
+};
+
+}  // namespace cocarry::sim

@@ -1,0 +1,89 @@
+#pragma once
+// Recording in the TUM RGB-D layout (https://cvg.cit.tum.de/data/datasets/rgbd-dataset/file_formats):
+//   rgb/<stamp>.png      8-bit colour
+//   depth/<stamp>.png    16-bit, value = metres x 5000, 0 = no measurement
+//   rgb.txt, depth.txt   "timestamp filename" per frame
+//   groundtruth.txt      "timestamp tx ty tz qx qy qz qw": the camera's pose in the world
+//   object_groundtruth.txt  same format: the table's pose in the camera frame
+// Text files start with '#' comment lines, as in the TUM sequences.
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "core/devices/devices.hpp"
+#include "sim/sensors/rgbd_renderer.hpp"
+#include "sim/sensors/scene.hpp"
+
+namespace cocarry::sim {
+
+inline constexpr double kTumDepthScale = 5000.0;  // PNG units per metre
+
+class TumWriter {
+ public:
+  // Creates dir, dir/rgb and dir/depth; throws std::runtime_error with the path if it
+  // cannot.
+  explicit TumWriter(const std::filesystem::path& dir);
+  // Writes one frame with its ground truth; T_camera_object is omitted from
+  // object_groundtruth.txt when the object is not known.
+  void write(const RgbdFrame& frame, const Eigen::Isometry3d& T_world_camera,
+             const std::optional<Eigen::Isometry3d>& T_camera_object);
+  std::size_t frames_written() const { return frames_; }
+  const std::filesystem::path& dir() const { return dir_; }
+
+ private:
+  std::filesystem::path dir_;
+  std::ofstream rgb_txt_, depth_txt_, gt_txt_, object_txt_;
+  std::size_t frames_ = 0;
+  std::vector<std::uint8_t> bgr_;
+  std::vector<std::uint16_t> depth16_;
+};
+
+// One line of a TUM trajectory file.
+struct TumPose {
+  double stamp_s = 0;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+};
+
+struct TumImageEntry {
+  double stamp_s = 0;
+  std::string file;  // relative to the sequence folder
+};
+
+struct TumSequence {
+  std::vector<TumImageEntry> rgb, depth;
+  std::vector<TumPose> groundtruth, object_groundtruth;
+};
+
+// Parses the text files of a sequence (not the images); throws std::runtime_error
+// naming the file and line on a malformed line.
+TumSequence read_tum_sequence(const std::filesystem::path& dir);
+// Reads one depth PNG back into metres (0 = no measurement).
+std::vector<float> read_tum_depth_m(const std::filesystem::path& file, int& width, int& height);
+
+// What the world looks like at one recording instant: the caller moves the scene's
+// bodies (and commits) and returns the poses.
+struct RecordStep {
+  Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
+  std::optional<Eigen::Isometry3d> T_world_object;  // the table, if present
+};
+using RecordStepper = std::function<RecordStep(double stamp_s)>;
+
+struct RecordParams {
+  int frames = 30;
+  double rate_hz = 30.0;
+  double start_s = 0.0;
+};
+
+// Renders and writes params.frames frames at params.rate_hz; frame k is taken at
+// start_s + k / rate_hz after step(stamp) has set the scene. Returns frames written.
+std::size_t record_sequence(Scene& scene, RgbdRenderer& renderer, const RecordStepper& step,
+                            const RecordParams& params, const std::filesystem::path& out_dir);
+
+}  // namespace cocarry::sim

@@ -1,0 +1,139 @@
+#include "sim/sensors/world_scene.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+namespace cocarry::sim {
+
+namespace {
+
+Rgb8 to_rgb8(const Rgb& c) { return {c[0], c[1], c[2]}; }
+
+bool contains(const BodyPart& part, const Eigen::Vector3d& p_world, double margin_m) {
+  const Eigen::Vector3d p = part.T_world_part.inverse() * p_world;
+  const Eigen::Vector3d& s = part.shape.size_m;
+  switch (part.shape.kind) {
+    case ShapeKind::box:
+      return (p.cwiseAbs().array() <= (0.5 * s).array() + margin_m).all();
+    case ShapeKind::cylinder:
+      return p.head<2>().norm() <= s.x() + margin_m && std::abs(p.z()) <= 0.5 * s.z() + margin_m;
+    case ShapeKind::sphere:
+      return p.norm() <= s.x() + margin_m;
+  }
+  return false;
+}
+
+void check_layout(const char* what, std::size_t built, std::size_t given) {
+  if (built != given)
+    throw std::invalid_argument(std::string("WorldScene::update: ") + what + " has " + std::to_string(given) +
+                                " parts, the scene was built with " + std::to_string(built));
+}
+
+}  // namespace
+
+Mesh shape_mesh(const Shape& shape, Rgb8 color) {
+  const Eigen::Vector3f s = shape.size_m.cast<float>();
+  switch (shape.kind) {
+    case ShapeKind::box:
+      return make_box(s, color);
+    case ShapeKind::cylinder: {
+      Mesh m = make_cylinder(s.x(), s.z(), 16, color);
+      m.transform(Eigen::Isometry3f(Eigen::Translation3f(0, 0, -0.5f * s.z())));
+      return m;
+    }
+    case ShapeKind::sphere:
+      return make_sphere(s.x(), 8, 12, color);
+  }
+  throw std::invalid_argument("shape_mesh: unknown shape kind " +
+                              std::to_string(static_cast<int>(shape.kind)));
+}
+
+WorldScene::WorldScene(const WorldGroundTruth& gt, const WorldSceneParams& params) : params_(params) {
+  // Floor over everything that is placed, plus a margin.
+  Eigen::AlignedBox2d box;
+  box.extend(gt.robot.T_world_base.translation().head<2>());
+  box.extend(gt.table.T_world_table.translation().head<2>());
+  box.extend(gt.human.T_world_human.translation().head<2>());
+  for (const auto& w : gt.walls) {
+    box.extend(w.a_m);
+    box.extend(w.b_m);
+  }
+  for (const auto& o : gt.obstacles) box.extend(o.center_m);
+  const float m = params.floor_margin_m;
+  scene_.add_static(make_quad(static_cast<float>(box.min().x()) - m, static_cast<float>(box.min().y()) - m,
+                              static_cast<float>(box.max().x()) + m, static_cast<float>(box.max().y()) + m,
+                              params.floor_color));
+  for (const auto& w : gt.walls)
+    scene_.add_static(make_wall(w.a_m.cast<float>(), w.b_m.cast<float>(), static_cast<float>(w.thickness_m),
+                                static_cast<float>(w.height_m), params.wall_color));
+  for (const auto& o : gt.obstacles)
+    scene_.add_static(make_cylinder(static_cast<float>(o.radius_m), static_cast<float>(o.height_m), 24,
+                                    params.obstacle_color),
+                      Eigen::Isometry3d(Eigen::Translation3d(o.center_m.x(), o.center_m.y(), 0)));
+  if (params.T_world_marker)
+    scene_.add_static(make_checkerboard_marker(params.marker), *params.T_world_marker);
+
+  for (std::size_t i = 0; i < gt.table.parts.size(); ++i) {
+    const BodyPart& part = gt.table.parts[i];
+    Mesh mesh = shape_mesh(part.shape, to_rgb8(part.rgb));
+    if (i == 0 && part.shape.kind == ShapeKind::box) {
+      // The top: print a two-colour pattern on its upper face (+z face = triangles 2, 3).
+      const Eigen::Vector3f s = part.shape.size_m.cast<float>();
+      mesh.textured[2] = mesh.textured[3] = 1;
+      mesh.texture.origin_m = Eigen::Vector2f(-0.5f * s.x(), -0.5f * s.y());
+      mesh.texture.square_m = params.table_pattern_m;
+      mesh.texture.squares_x = static_cast<int>(std::ceil(s.x() / params.table_pattern_m));
+      mesh.texture.squares_y = static_cast<int>(std::ceil(s.y() / params.table_pattern_m));
+      mesh.texture.dark = to_rgb8(part.rgb);
+      mesh.texture.light = params.table_top_color2;
+    }
+    table_bodies_.push_back(scene_.add_body(mesh, part.T_world_part));
+  }
+  for (const auto& part : gt.human.parts)
+    human_bodies_.push_back(scene_.add_body(shape_mesh(part.shape, to_rgb8(part.rgb)), part.T_world_part));
+  const Eigen::Vector3d base_laser = gt.robot.T_world_base_laser.translation();
+  const Eigen::Vector3d chest_laser = gt.robot.T_world_chest_laser.translation();
+  const Eigen::Vector3d camera = gt.robot.T_world_camera.translation();
+  for (const auto& part : gt.robot.links) {
+    if (params.skip_head_links && (part.name.rfind("head", 0) == 0 || part.name.rfind("camera", 0) == 0)) {
+      robot_bodies_.push_back(-1);
+      continue;
+    }
+    std::uint32_t mask = kRayMaskAll;
+    if (contains(part, base_laser, params.self_margin_m)) mask &= ~kRayMaskBaseLaser;
+    if (contains(part, chest_laser, params.self_margin_m)) mask &= ~kRayMaskChestLaser;
+    if (contains(part, camera, params.self_margin_m)) mask &= ~kRayMaskCamera;
+    const BodyId id = scene_.add_body(shape_mesh(part.shape, to_rgb8(part.rgb)), part.T_world_part);
+    scene_.set_body_mask(id, mask);
+    robot_bodies_.push_back(id);
+  }
+  scene_.commit();
+}
+
+void WorldScene::update(const WorldGroundTruth& gt) {
+  check_layout("table", table_bodies_.size(), gt.table.parts.size());
+  check_layout("human", human_bodies_.size(), gt.human.parts.size());
+  check_layout("robot", robot_bodies_.size(), gt.robot.links.size());
+  for (std::size_t i = 0; i < table_bodies_.size(); ++i)
+    scene_.set_body_pose(table_bodies_[i], gt.table.parts[i].T_world_part);
+  for (std::size_t i = 0; i < human_bodies_.size(); ++i)
+    scene_.set_body_pose(human_bodies_[i], gt.human.parts[i].T_world_part);
+  for (std::size_t i = 0; i < robot_bodies_.size(); ++i)
+    if (robot_bodies_[i] >= 0) scene_.set_body_pose(robot_bodies_[i], gt.robot.links[i].T_world_part);
+  scene_.commit();
+}
+
+std::size_t record_world_sequence(WorldScene& world, RgbdRenderer& renderer, const WorldStepper& step,
+                                  const RecordParams& params, const std::filesystem::path& out_dir) {
+  return record_sequence(
+      world.scene(), renderer,
+      [&](double stamp_s) {
+        const WorldGroundTruth& gt = step(stamp_s);
+        world.update(gt);
+        return RecordStep{gt.robot.T_world_camera, gt.table.T_world_table};
+      },
+      params, out_dir);
+}
+
+}  // namespace cocarry::sim
