@@ -62,7 +62,9 @@ struct CarryParams {
   double grasp_timeout_s = 20.0;
   double wait_lift_timeout_s = 120.0;
   double lift_timeout_s = 10.0;
-  double settle_s = 1.5;  // table must stay lowered this long before release
+  // After the robot has set its end down, the table must stay lowered this long before
+  // release: time for a human who only held it too low to lift it again.
+  double settle_s = 5.0;
   double release_timeout_s = 10.0;
   double relocalize_timeout_s = 10.0;
   int max_regrasps = 3;

@@ -24,7 +24,7 @@ nlohmann::json to_json(const TrialResult& r) {
     waypoints.push_back({{"name", i < r.waypoint_names.size() ? r.waypoint_names[i] : std::to_string(i + 1)},
                          {"time_s", seconds(r.waypoint_times_s[i])}});
   nlohmann::json collisions = nlohmann::json::array();
-  for (const CollisionEvent& c : r.collisions)
+  for (const TrialCollision& c : r.collisions)
     collisions.push_back(
         {{"t_s", c.t_s}, {"body", c.body}, {"other", c.other}, {"x_m", c.x_m}, {"y_m", c.y_m}});
   nlohmann::json phases = nlohmann::json::array();

@@ -18,7 +18,7 @@ struct PhaseInterval {
   double end_s = 0;
 };
 
-struct CollisionEvent {
+struct TrialCollision {
   double t_s = 0;
   std::string body;   // "robot", "table" or "human"
   std::string other;  // "wall 3", "obstacle 1"
@@ -43,7 +43,7 @@ struct TrialResult {
   std::vector<double> waypoint_times_s;
   double goal_time_s = kNotReached;
   std::array<double, 4> goal_leg_errors_m{kNotReached, kNotReached, kNotReached, kNotReached};
-  std::vector<CollisionEvent> collisions;
+  std::vector<TrialCollision> collisions;
   double peak_force_n = 0;  // human-table interaction force
   double mean_force_n = 0;
   double hand_grasp_error_m = kNotReached;  // robot hands vs grasp points at lift time

@@ -1,0 +1,158 @@
+#pragma once
+// The robot loop of the carry task: one cycle reads every device, runs perception
+// (table tracking, lift detection, people tracking), steps the task state machine and
+// writes servo, gripper, trunk, head and base commands. It sees the world only through
+// core's device interfaces (the information boundary); the caller (sim/ or a real
+// robot's main) decides the rate and owns the devices.
+//
+// Frames: odom (wheel odometry), base_link, torso_link, camera (optical), table (the
+// model's frame: origin at the centre of the top's upper surface, x from the robot's
+// end toward the partner's end, z up).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/control/carry_controller.hpp"
+#include "core/devices/devices.hpp"
+#include "core/kinematics/robot_model.hpp"
+#include "core/people/partner_region.hpp"
+#include "core/people/person_tracker.hpp"
+#include "core/perception/lift_detector.hpp"
+#include "core/perception/surfel_map.hpp"
+#include "core/perception/surfel_tracker.hpp"
+#include "core/task/carry_state_machine.hpp"
+
+namespace cocarry {
+
+// What the robot knows of the table it is to carry: its learned model and shape.
+struct TableKnowledge {
+  double length_m = 1.0;  // along the table frame's x
+  double width_m = 0.6;
+  double height_m = 0.72;  // floor to the top's upper surface
+  double top_thickness_m = 0.03;
+  // Where the table is expected in the odometry frame at the start (the task's map
+  // knowledge, e.g. "the table in the living room"); refined by registration before any
+  // motion depends on it.
+  Eigen::Isometry3d T_odom_table_prior = Eigen::Isometry3d::Identity();
+};
+
+struct CarryGeometryParams {
+  // Grasp points in the table frame: the robot's short edge, 0.2 m either side of the
+  // centre line, inside the edge by `grasp_inset_m`, in the middle of the top.
+  double grasp_half_spacing_m = 0.2;
+  double grasp_inset_m = 0.04;
+  double standoff_m = 0.45;             // base centre behind the table edge when grasping
+  double pregrasp_height_m = 0.08;      // hands approach the grasp points from above
+  double shoulder_above_grasp_m = 0.2;  // trunk height chosen so the shoulders are this high
+  double lift_height_m = 0.15;          // trunk travel when lifting
+  double ready_pull_back_m = 0.12;      // hands while driving: behind and above the grasp points
+};
+
+struct ApproachParams {
+  double gain_1_s = 0.8;  // base velocity per pose error [1/s]
+  double max_speed_m_s = 0.35;
+  double max_yaw_rate_rad_s = 0.5;
+  double max_accel_m_s2 = 0.4;
+  double position_tolerance_m = 0.02;
+  double yaw_tolerance_rad = 0.03;
+  double hand_tolerance_m = 0.015;  // hands at the grasp points
+  double trunk_tolerance_m = 0.01;
+  double hand_speed_m_s = 0.15;  // speed of the hand targets toward the grasp points
+};
+
+struct GripMonitorParams {
+  double holding_effort = 0.4;     // gripper effort above which it holds the table
+  double max_hand_error_m = 0.12;  // tracked grasp point farther than this from the hand
+};
+
+// The carry's controller setting: the base follows the hands from a small dead range,
+// because the table's yaw is set by the human's small lateral pull at the robot's end
+// (measured on parcours 1: a 1 cm / 0.02 rad dead range leaves the robot's table legs
+// 0.25 m off the goal, 4 mm / 8 mrad brings them within 0.1 m).
+inline CarryControllerParams carry_control_params() {
+  CarryControllerParams params;
+  params.base.dead_range_m = 0.004;
+  params.base.dead_range_rad = 0.008;
+  return params;
+}
+
+struct CarryRobotParams {
+  CarryParams task;
+  CarryControllerParams control = carry_control_params();
+  SurfelTrackerParams tracker;
+  LiftDetectorParams lift;  // lifting, from the resting pose (the paper's 0.02 rad)
+  // Lowering, from the carried pose: the tracked pitch of a table held close to the
+  // camera and occluded by the hands is noisier than at rest, and the human's lowering
+  // is a large change, so this threshold is higher.
+  LiftDetectorParams lower{.threshold_rad = 0.05, .hysteresis_rad = 0.01, .confirm_frames = 4};
+  people::PersonTrackerParams people;
+  people::PartnerRegionParams partner;
+  CarryGeometryParams geometry;
+  ApproachParams approach;
+  GripMonitorParams grip;
+  int lost_frames_to_relocalize = 5;  // consecutive lost frames before the task relocalizes
+};
+
+// Everything one cycle decided and saw, for telemetry (plain data).
+struct CarryRobotSnapshot {
+  double t_s = 0;
+  CarryPhase phase = CarryPhase::wait_partner;
+  std::string failure;
+  Odometry odometry;
+  BaseTwist base_command;
+  double trunk_height_m = 0, trunk_goal_m = 0;
+  double head_pan_rad = 0, head_tilt_rad = 0;
+  Eigen::Vector3d p_base_left_hand = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_base_right_hand = Eigen::Vector3d::Zero();
+  BaseFollowerStatus follower;
+  ArmServoCommand left_command, right_command;
+  Matrix7d left_activation = Matrix7d::Zero(), right_activation = Matrix7d::Zero();
+  // Table estimate.
+  bool table_tracked = false;
+  Eigen::Isometry3d T_base_table = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d T_odom_table = Eigen::Isometry3d::Identity();
+  bool frame_processed = false;  // a camera frame was registered in this cycle
+  SurfelTrackResult track;
+  LiftState lift;        // relative to the resting pose
+  LiftState carry_lift;  // relative to the pose at lift completion
+  int lost_frames = 0;
+  int relocalizations = 0;
+  // People.
+  std::vector<people::PersonTrack> people;
+  bool partner_found = false;
+  int partner_id = 0;
+};
+
+class CarryRobot {
+ public:
+  // The table model must be finalised and outlive the robot. Throws
+  // std::invalid_argument for an inconsistent model or parameters.
+  CarryRobot(const RobotModel& model, const SurfelMap& table_model, const TableKnowledge& table,
+             const CarryRobotParams& params = {});
+  ~CarryRobot();
+  CarryRobot(const CarryRobot&) = delete;
+  CarryRobot& operator=(const CarryRobot&) = delete;
+
+  // One cycle at time t_s (device clock, monotonic). Returns the status of the devices:
+  // on DeviceStatus::error the robot has stopped its base and the task goes to a safe
+  // stop.
+  DeviceStatus cycle(RobotDevices& devices, double t_s);
+
+  void cancel() { cancel_requested_ = true; }
+  const CarryState& state() const { return state_; }
+  const CarryRobotSnapshot& snapshot() const { return snapshot_; }
+  const SurfelTracker& tracker() const;
+  // The last camera frame the robot read (for telemetry images).
+  const RgbdFrame& last_frame() const;
+  bool finished() const { return is_terminal(state_.phase); }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  CarryState state_;
+  CarryRobotSnapshot snapshot_;
+  bool cancel_requested_ = false;
+};
+
+}  // namespace cocarry

@@ -1,0 +1,188 @@
+#include "sim/trial/run_trial.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <thread>
+
+#include "hw/robot/urdf_loader.hpp"
+#include "sim/sensors/sim_devices.hpp"
+#include "sim/sensors/world_scene.hpp"
+
+namespace cocarry::sim {
+namespace {
+
+Eigen::Isometry3d planar_pose(const Pose2& p) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(p.x_m, p.y_m, 0.0);
+  T.linear() = Eigen::AngleAxisd(p.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return T;
+}
+
+double percentile(std::vector<double> values, double q) {
+  if (values.empty()) return 0;
+  const std::size_t k = std::min(values.size() - 1, static_cast<std::size_t>(q * values.size()));
+  std::nth_element(values.begin(), values.begin() + k, values.end());
+  return values[k];
+}
+
+double reached_or_nan(double t_s) { return t_s < 0 ? kNotReached : t_s; }
+
+void validate(const TrialConfig& c) {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0))
+      throw std::invalid_argument(std::string("trial.") + name + ": must be > 0, got " + std::to_string(v));
+  };
+  positive(c.control_rate_hz, "control_rate_hz");
+  positive(c.camera_rate_hz, "camera_rate_hz");
+  positive(c.max_sim_time_s, "max_sim_time_s");
+  positive(c.telemetry_rate_hz, "telemetry_rate_hz");
+  if (c.pace < 0) throw std::invalid_argument("trial.pace: must be >= 0, got " + std::to_string(c.pace));
+  if (c.control_rate_hz > c.world.physics_rate_hz)
+    throw std::invalid_argument("trial.control_rate_hz: must not exceed the physics rate");
+}
+
+}  // namespace
+
+TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
+  validate(config);
+  const auto wall_start = std::chrono::steady_clock::now();
+  static const hw::RobotDescription robot_description = hw::load_default_robot();
+
+  WorldParams world_params = config.world;
+  world_params.seed = config.seed;
+  World world(config.parcours, robot_description, world_params);
+  WorldGroundTruth truth;
+  world.fill_ground_truth(truth);
+  WorldScene scene(truth);
+
+  RgbdRendererParams camera_params;
+  camera_params.kinect.width = config.camera_width;
+  camera_params.kinect.height = config.camera_height;
+  camera_params.threads = config.render_threads;
+  camera_params.seed = config.seed * 7919 + 1;
+  SimRgbdCamera camera(
+      scene.scene(), camera_params, [&] { return world.now_s(); }, [&] { return truth.robot.T_world_camera; },
+      config.camera_rate_hz);
+  LaserParams base_laser_params = sick_s300_params();
+  base_laser_params.seed = config.seed * 7919 + 2;
+  LaserParams chest_laser_params_ = chest_laser_params();
+  chest_laser_params_.seed = config.seed * 7919 + 3;
+  SimLaserScanner base_laser(
+      scene.scene(), base_laser_params, [&] { return world.now_s(); },
+      [&] { return truth.robot.T_world_base_laser; });
+  SimLaserScanner chest_laser(
+      scene.scene(), chest_laser_params_, [&] { return world.now_s(); },
+      [&] { return truth.robot.T_world_chest_laser; });
+
+  RobotDevices devices = world.devices();
+  devices.camera = &camera;
+  devices.base_laser = &base_laser;
+  devices.chest_laser = &chest_laser;
+
+  // The robot's map knowledge of the table, in its odometry frame (which starts at the
+  // robot's start pose), off by a seeded error.
+  std::mt19937_64 rng(config.seed ^ 0x7ab1e5eedULL);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  Pose2 prior = config.parcours.table_start;
+  prior.x_m += config.table_prior_error_m * unit(rng);
+  prior.y_m += config.table_prior_error_m * unit(rng);
+  prior.yaw_rad += config.table_prior_error_rad * unit(rng);
+  TableKnowledge table;
+  table.length_m = truth.table.length_m;
+  table.width_m = truth.table.width_m;
+  table.height_m = truth.table.height_m;
+  table.top_thickness_m = truth.table.top_thickness_m;
+  table.T_odom_table_prior = planar_pose(config.parcours.robot_start).inverse() * planar_pose(prior) *
+                             Eigen::Translation3d(0, 0, table.height_m);
+
+  CarryRobot robot(robot_description.model, default_table_model(), table, config.robot);
+
+  TrialResult result;
+  result.parcours = config.parcours.name;
+  result.seed = config.seed;
+  std::vector<double> track_ms;
+  track_ms.reserve(static_cast<std::size_t>(config.max_sim_time_s * config.camera_rate_hz) + 16);
+  const int physics_per_control =
+      std::max(1, static_cast<int>(std::lround(world_params.physics_rate_hz / config.control_rate_hz)));
+  const double telemetry_period_s = 1.0 / config.telemetry_rate_hz;
+  double next_telemetry_s = 0;
+  std::string phase_name;
+  double done_at_s = -1;
+  const double settle_after_done_s = 3.0;  // the human lets go and steps back
+
+  while (world.now_s() < config.max_sim_time_s) {
+    world.fill_ground_truth(truth);
+    scene.update(truth);
+    const auto cycle_start = std::chrono::steady_clock::now();
+    robot.cycle(devices, world.now_s());
+    const CarryRobotSnapshot& snap = robot.snapshot();
+    if (snap.frame_processed) {
+      track_ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - cycle_start).count());
+      ++result.tracker.frames;
+      if (snap.track.lost) ++result.tracker.lost_frames;
+      if (observer) observer->on_frame(robot.last_frame(), truth);
+    }
+    const std::string current = to_string(snap.phase);
+    if (current != phase_name) {
+      if (!result.phases.empty()) result.phases.back().end_s = world.now_s();
+      result.phases.push_back({current, world.now_s(), world.now_s()});
+      phase_name = current;
+      if (observer) observer->on_phase(current, world.now_s());
+    }
+    if (observer && world.now_s() >= next_telemetry_s) {
+      next_telemetry_s += telemetry_period_s;
+      observer->on_telemetry(
+          {snap, truth, world.score(), camera.frames_rendered() > 0 ? &robot.last_frame() : nullptr});
+    }
+    if (observer && observer->cancel_requested()) robot.cancel();
+    if (robot.finished()) {
+      if (done_at_s < 0) done_at_s = world.now_s();
+      if (world.now_s() - done_at_s >= settle_after_done_s) break;
+    }
+    for (int i = 0; i < physics_per_control; ++i) world.step();
+    if (config.pace > 0) {
+      const auto due = wall_start + std::chrono::duration<double>(world.now_s() / config.pace);
+      std::this_thread::sleep_until(due);
+    }
+  }
+  if (!result.phases.empty()) result.phases.back().end_s = world.now_s();
+
+  const WorldScore& score = world.score();
+  const CarryState& state = robot.state();
+  result.waypoint_names.reserve(config.parcours.waypoints.size());
+  for (const Waypoint& w : config.parcours.waypoints) result.waypoint_names.push_back(w.name);
+  for (double t : score.waypoint_times_s) result.waypoint_times_s.push_back(reached_or_nan(t));
+  result.goal_time_s = reached_or_nan(score.goal_time_s);
+  if (score.walk_start_s >= 0) result.goal_leg_errors_m = score.final_leg_errors_m;
+  for (const CollisionEvent& c : score.collisions)
+    result.collisions.push_back({c.time_s, c.body, c.other, c.x_m, c.y_m});
+  result.peak_force_n = score.peak_interaction_force_n;
+  result.mean_force_n = score.mean_interaction_force_n;
+  result.hand_grasp_error_m = score.grasp_error_m < 0 ? kNotReached : score.grasp_error_m;
+  result.sim_time_s = world.now_s();
+  result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  result.tracker.relocalizations = robot.snapshot().relocalizations;
+  if (!track_ms.empty()) {
+    double sum = 0;
+    for (double ms : track_ms) sum += ms;
+    result.tracker.ms_mean = sum / track_ms.size();
+    result.tracker.ms_p95 = percentile(track_ms, 0.95);
+  }
+  const bool robot_done = state.phase == CarryPhase::done;
+  result.success = robot_done && score.success;
+  if (!result.success) {
+    if (!state.failure.empty())
+      result.failure = state.failure;
+    else if (!is_terminal(state.phase))
+      result.failure = "time limit reached in phase " + std::string(to_string(state.phase));
+    else if (!score.success)
+      result.failure = "table not within the goal tolerance";
+  }
+  return result;
+}
+
+}  // namespace cocarry::sim

@@ -1,0 +1,59 @@
+#pragma once
+// One carry trial: a world of its own (parcours, robot, table, human), the ray-cast
+// sensors, and the robot loop (core's CarryRobot) that sees only the devices. Runs as
+// fast as the machine allows or paced to the wall clock; a seed and the configuration
+// fix the result.
+
+#include <cstdint>
+#include <memory>
+
+#include "core/task/carry_robot.hpp"
+#include "sim/trial/trial_result.hpp"
+#include "sim/world/world.hpp"
+
+namespace cocarry::sim {
+
+struct TrialConfig {
+  Parcours parcours;
+  std::uint64_t seed = 1;
+  WorldParams world;  // its seed is replaced by `seed`
+  CarryRobotParams robot;
+  double control_rate_hz = 100.0;
+  double camera_rate_hz = 20.0;
+  int camera_width = 160, camera_height = 120;
+  double max_sim_time_s = 400.0;  // the trial fails when it takes longer
+  double pace = 0.0;              // 0: as fast as possible; 1: real time; 2: twice as fast ...
+  double telemetry_rate_hz = 20.0;
+  int render_threads = 1;  // trials run in parallel get one each
+  // Error of the robot's map knowledge of where the table stands (seeded): the robot
+  // must find the table by registration, not be told.
+  double table_prior_error_m = 0.05;
+  double table_prior_error_rad = 0.05;
+};
+
+// What an observer sees while a trial runs (valid only during the callback).
+struct TrialTelemetry {
+  const CarryRobotSnapshot& robot;
+  const WorldGroundTruth& truth;
+  const WorldScore& score;
+  const RgbdFrame* frame;  // the latest camera frame, or nullptr
+};
+
+class TrialObserver {
+ public:
+  virtual ~TrialObserver() = default;
+  virtual bool cancel_requested() { return false; }
+  virtual void on_telemetry(const TrialTelemetry& /*telemetry*/) {}
+  virtual void on_phase(const std::string& /*phase*/, double /*t_s*/) {}
+  // Every camera frame the robot processed, with the ground truth it was rendered from.
+  virtual void on_frame(const RgbdFrame& /*frame*/, const WorldGroundTruth& /*truth*/) {}
+};
+
+// Throws std::invalid_argument for an invalid configuration (rates, sizes).
+TrialResult run_trial(const TrialConfig& config, TrialObserver* observer = nullptr);
+
+// The table's surfel model, learned once per process from rendered training views (see
+// table_model.cpp) and shared read-only by every trial.
+const SurfelMap& default_table_model();
+
+}  // namespace cocarry::sim

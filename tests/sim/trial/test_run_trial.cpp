@@ -1,0 +1,103 @@
+// Trials of the whole system: world, ray-cast sensors and core's robot loop.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim/trial/run_trial.hpp"
+
+namespace cocarry::sim {
+namespace {
+
+class LastSnapshot : public TrialObserver {
+ public:
+  void on_telemetry(const TrialTelemetry& t) override {
+    phase = t.robot.phase;
+    T_base_table = t.robot.T_base_table;
+    T_world_table = t.truth.table.T_world_table;
+    T_world_base = t.truth.robot.T_world_base;
+    tracked = t.robot.table_tracked;
+  }
+  CarryPhase phase = CarryPhase::wait_partner;
+  Eigen::Isometry3d T_base_table, T_world_table, T_world_base;
+  bool tracked = false;
+};
+
+TrialConfig short_trial(double sim_s, std::uint64_t seed) {
+  TrialConfig config;
+  config.parcours = load_parcours("parcours1");
+  config.seed = seed;
+  config.max_sim_time_s = sim_s;
+  config.robot.task.wait_for_partner = false;
+  return config;
+}
+
+TEST(Trial, ApproachesAndGraspsTheTableFromARoughMapPrior) {
+  LastSnapshot last;
+  const TrialResult r = run_trial(short_trial(14.0, 3), &last);
+  ASSERT_GE(r.phases.size(), 3u);
+  EXPECT_EQ(r.phases[0].phase, "approach");
+  EXPECT_EQ(r.phases[1].phase, "grasp");
+  EXPECT_EQ(r.phases[2].phase, "wait_lift");
+  EXPECT_LT(r.hand_grasp_error_m, 0.03);
+  // The estimate the robot acted on agrees with the truth it never saw.
+  ASSERT_TRUE(last.tracked);
+  const Eigen::Isometry3d T_world_table_est = last.T_world_base * last.T_base_table;
+  EXPECT_LT((T_world_table_est.translation() - last.T_world_table.translation()).head<2>().norm(), 0.02);
+  EXPECT_GT(r.tracker.frames, 100);
+  EXPECT_EQ(r.tracker.lost_frames, 0);
+}
+
+TEST(Trial, SameSeedSameTrial) {
+  const TrialResult a = run_trial(short_trial(9.0, 5));
+  const TrialResult b = run_trial(short_trial(9.0, 5));
+  ASSERT_EQ(a.phases.size(), b.phases.size());
+  for (std::size_t i = 0; i < a.phases.size(); ++i) {
+    EXPECT_EQ(a.phases[i].phase, b.phases[i].phase);
+    EXPECT_EQ(a.phases[i].start_s, b.phases[i].start_s);
+  }
+  EXPECT_EQ(a.peak_force_n, b.peak_force_n);
+  EXPECT_EQ(a.tracker.frames, b.tracker.frames);
+}
+
+TEST(Trial, CancelStopsSafely) {
+  class Cancel : public TrialObserver {
+   public:
+    bool cancel_requested() override { return ++polls > 300; }  // after 3 s of control cycles
+    int polls = 0;
+  } cancel;
+  const TrialResult r = run_trial(short_trial(60.0, 2), &cancel);
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.failure, "canceled by the user");
+  EXPECT_LT(r.sim_time_s, 20.0);
+}
+
+TEST(Trial, RejectsBadConfiguration) {
+  TrialConfig config = short_trial(5.0, 1);
+  config.camera_rate_hz = 0;
+  EXPECT_THROW(run_trial(config), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace cocarry::sim
+
+namespace cocarry::sim {
+namespace {
+
+TEST(Trial, CarriesTheTableToTheGoalOfParcours1) {
+  TrialConfig config = short_trial(150.0, 1);
+  const TrialResult r = run_trial(config);
+  EXPECT_TRUE(r.success) << r.failure;
+  ASSERT_EQ(r.waypoint_times_s.size(), 1u);
+  EXPECT_TRUE(std::isfinite(r.waypoint_times_s[0]));
+  EXPECT_TRUE(std::isfinite(r.goal_time_s));
+  for (double e : r.goal_leg_errors_m) EXPECT_LT(e, 0.2);
+  EXPECT_TRUE(r.collisions.empty());
+  std::vector<std::string> phases;
+  for (const PhaseInterval& p : r.phases) phases.push_back(p.phase);
+  const std::vector<std::string> nominal = {"approach", "grasp", "wait_lift", "lift",
+                                            "follow",   "lower", "release",   "done"};
+  EXPECT_EQ(phases, nominal);
+}
+
+}  // namespace
+}  // namespace cocarry::sim
