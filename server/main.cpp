@@ -1,4 +1,9 @@
-// Placeholder entry point; the server issue replaces it with the real CLI.
-#include <cstdio>
-#include "core/version.hpp"
-int main() { std::printf("cocarry %s\n", cocarry::kVersion); return 0; }
+// The cocarry executable: wires the command line to the subcommands (server/cli.hpp).
+#include <string>
+#include <vector>
+
+#include "server/cli.hpp"
+
+int main(int argc, char** argv) {
+  return cocarry::cli::run_main(std::vector<std::string>(argv + 1, argv + argc));
+}

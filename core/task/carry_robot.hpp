@@ -67,13 +67,13 @@ struct GripMonitorParams {
 };
 
 // The carry's controller setting: the base follows the hands from a small dead range,
-// because the table's yaw is set by the human's small lateral pull at the robot's end
-// (measured on parcours 1: a 1 cm / 0.02 rad dead range leaves the robot's table legs
-// 0.25 m off the goal, 4 mm / 8 mrad brings them within 0.1 m).
+// because the table's yaw is set by the human's small lateral pull at the robot's end.
+// Measured on parcours 1 (seed 1): a 1 cm / 0.02 rad dead range leaves the robot-side
+// legs 0.25 m off their goal (failure), 4 mm / 8 mrad 0.10 m, 2 mm / 4 mrad 0.07 m.
 inline CarryControllerParams carry_control_params() {
   CarryControllerParams params;
-  params.base.dead_range_m = 0.004;
-  params.base.dead_range_rad = 0.008;
+  params.base.dead_range_m = 0.002;
+  params.base.dead_range_rad = 0.004;
   return params;
 }
 

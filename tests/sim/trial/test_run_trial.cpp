@@ -27,7 +27,6 @@ TrialConfig short_trial(double sim_s, std::uint64_t seed) {
   config.parcours = load_parcours("parcours1");
   config.seed = seed;
   config.max_sim_time_s = sim_s;
-  config.robot.task.wait_for_partner = false;
   return config;
 }
 

@@ -1,0 +1,14 @@
+# cocarry_server_carry: task persistence, the carry service and its REST routes (issue 7).
+add_library(cocarry_server_carry STATIC
+  store.cpp
+  carry_request.cpp
+  telemetry_json.cpp
+  camera_png.cpp
+  carry_service.cpp
+  carry_routes.cpp)
+target_include_directories(cocarry_server_carry PUBLIC ${COCARRY_SOURCE_DIR})
+target_include_directories(cocarry_server_carry SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(cocarry_server_carry
+  PUBLIC cocarry_server_shell cocarry_sim cocarry_core SQLite::SQLite3 nlohmann_json::nlohmann_json
+         spdlog::spdlog Threads::Threads
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)

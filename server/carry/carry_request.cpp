@@ -1,0 +1,217 @@
+#include "server/carry/carry_request.hpp"
+
+#include <cmath>
+#include <initializer_list>
+#include <string_view>
+#include <utility>
+#include <variant>
+
+#include "sim/trial/run_trial.hpp"
+#include "sim/world/parcours.hpp"
+
+namespace cocarry::server {
+namespace {
+
+using nlohmann::json;
+
+void refuse_unknown(const json& body, std::initializer_list<std::string_view> known,
+                    const std::string& prefix) {
+  for (const auto& [key, value] : body.items()) {
+    bool ok = false;
+    for (std::string_view k : known) ok = ok || key == k;
+    if (!ok) throw FieldError(prefix + key, "unknown field");
+  }
+}
+
+std::int64_t integer_field(const json& body, const std::string& name, std::int64_t fallback, std::int64_t min,
+                           std::int64_t max) {
+  if (!body.contains(name)) return fallback;
+  const json& v = body.at(name);
+  if (!v.is_number_integer()) throw FieldError(name, "must be an integer, got " + v.dump());
+  // Unsigned values beyond int64 are out of range anyway.
+  if (v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(max))
+    throw FieldError(name, "must be at most " + std::to_string(max) + ", got " + v.dump());
+  const std::int64_t value = v.get<std::int64_t>();
+  if (value < min || value > max)
+    throw FieldError(name,
+                     "must be in " + std::to_string(min) + ".." + std::to_string(max) + ", got " + v.dump());
+  return value;
+}
+
+double number_field(const json& body, const std::string& name, double fallback, double min, double max) {
+  if (!body.contains(name)) return fallback;
+  const json& v = body.at(name);
+  if (!v.is_number()) throw FieldError(name, "must be a number, got " + v.dump());
+  const double value = v.get<double>();
+  if (!(value >= min && value <= max))
+    throw FieldError(name,
+                     "must be in " + std::to_string(min) + ".." + std::to_string(max) + ", got " + v.dump());
+  return value;
+}
+
+// Names HumanParams fields for overrides over the API.
+using HumanField = std::variant<double sim::HumanParams::*, bool sim::HumanParams::*>;
+const std::vector<std::pair<std::string_view, HumanField>>& human_fields() {
+  using H = sim::HumanParams;
+  static const std::vector<std::pair<std::string_view, HumanField>> fields = {
+      {"speed_scale", &H::speed_scale},
+      {"ramp_s", &H::ramp_s},
+      {"hand_stiffness_n_m", &H::hand_stiffness_n_m},
+      {"hand_damping_n_s_m", &H::hand_damping_n_s_m},
+      {"vertical_stiffness_n_m", &H::vertical_stiffness_n_m},
+      {"vertical_damping_n_s_m", &H::vertical_damping_n_s_m},
+      {"max_hand_force_n", &H::max_hand_force_n},
+      {"lift_height_m", &H::lift_height_m},
+      {"lift_delay_s", &H::lift_delay_s},
+      {"lift_duration_s", &H::lift_duration_s},
+      {"level_tolerance_rad", &H::level_tolerance_rad},
+      {"partner_timeout_s", &H::partner_timeout_s},
+      {"comfort_force_n", &H::comfort_force_n},
+      {"stop_force_n", &H::stop_force_n},
+      {"max_lag_m", &H::max_lag_m},
+      {"max_yaw_lag_rad", &H::max_yaw_lag_rad},
+      {"goal_wait_s", &H::goal_wait_s},
+      {"lower_duration_s", &H::lower_duration_s},
+      {"release_delay_s", &H::release_delay_s},
+      {"hold_too_low_drop_m", &H::hold_too_low_drop_m},
+      {"hold_too_low_at_s", &H::hold_too_low_at_s},
+      {"hold_too_low_duration_s", &H::hold_too_low_duration_s},
+      {"drag_too_hard", &H::drag_too_hard},
+      {"drag_speed_factor", &H::drag_speed_factor},
+  };
+  return fields;
+}
+
+// Applies {"field": value} overrides; throws FieldError("human.<field>", ...).
+void apply_human(const json& overrides, sim::HumanParams& human) {
+  if (!overrides.is_object()) throw FieldError("human", "must be an object, got " + overrides.dump());
+  for (const auto& [key, value] : overrides.items()) {
+    const std::string field = "human." + key;
+    const HumanField* target = nullptr;
+    for (const auto& [name, member] : human_fields())
+      if (name == key) target = &member;
+    if (target == nullptr) throw FieldError(field, "unknown field");
+    if (const auto* d = std::get_if<double sim::HumanParams::*>(target)) {
+      if (!value.is_number()) throw FieldError(field, "must be a number, got " + value.dump());
+      const double x = value.get<double>();
+      if (!std::isfinite(x) || x < 0 || x > 1e6)
+        throw FieldError(field, "must be in 0..1e6, got " + value.dump());
+      human.*(*d) = x;
+    } else {
+      if (!value.is_boolean()) throw FieldError(field, "must be true or false, got " + value.dump());
+      human.*std::get<bool sim::HumanParams::*>(*target) = value.get<bool>();
+    }
+  }
+}
+
+sim::Parcours resolve_parcours(const json& value, const ParcoursSource& source) {
+  if (value.is_string()) {
+    const std::string name = value.get<std::string>();
+    const std::optional<std::string> text = source ? source(name) : std::nullopt;
+    if (!text) throw FieldError("parcours", "unknown parcours '" + name + "'");
+    try {
+      return sim::parse_parcours(*text, name);
+    } catch (const sim::ParcoursError& e) {
+      throw FieldError("parcours", std::string("stored parcours is invalid: ") + e.what());
+    }
+  }
+  if (value.is_object()) {
+    try {
+      return sim::parse_parcours(value.dump(), "parcours");
+    } catch (const sim::ParcoursError& e) {
+      throw FieldError("parcours", e.what());
+    }
+  }
+  throw FieldError("parcours", "must be a parcours name or a parcours object, got " + value.dump());
+}
+
+// Fields shared by tasks and experiments: parcours, seed, human, max_sim_time_s.
+void validate_common(const json& body, const ParcoursSource& source, json& out) {
+  if (!body.contains("parcours")) throw FieldError("parcours", "required");
+  resolve_parcours(body.at("parcours"), source);
+  out["parcours"] = body.at("parcours");
+  out["seed"] = integer_field(body, "seed", 1, 0, kMaxSeed);
+  const json human = body.contains("human") ? body.at("human") : json::object();
+  sim::WorldParams world;
+  apply_human(human, world.human);
+  try {
+    world.validate();
+  } catch (const std::invalid_argument& e) {
+    throw FieldError("human", e.what());
+  }
+  out["human"] = human;
+  out["max_sim_time_s"] = number_field(body, "max_sim_time_s", kDefaultSimTimeS, kMinSimTimeS, kMaxSimTimeS);
+}
+
+}  // namespace
+
+json validate_carry_request(const json& body, const ParcoursSource& parcours) {
+  if (!body.is_object()) throw FieldError("body", "must be a JSON object");
+  refuse_unknown(body, {"type", "parcours", "seed", "pace", "human", "max_sim_time_s"}, "");
+  json out = json::object();
+  if (body.contains("type") && body.at("type") != "carry")
+    throw FieldError("type", "must be \"carry\", got " + body.at("type").dump());
+  out["type"] = "carry";
+  validate_common(body, parcours, out);
+  const json pace = body.contains("pace") ? body.at("pace") : json("fast");
+  if (pace != "fast" && pace != "realtime")
+    throw FieldError("pace", "must be \"realtime\" or \"fast\", got " + pace.dump());
+  out["pace"] = pace;
+  return out;
+}
+
+json validate_experiment_request(const json& body, const ParcoursSource& parcours) {
+  if (!body.is_object()) throw FieldError("body", "must be a JSON object");
+  refuse_unknown(body, {"parcours", "trials", "seed", "human", "max_sim_time_s"}, "");
+  json out = json::object();
+  validate_common(body, parcours, out);
+  out["trials"] = integer_field(body, "trials", 10, 1, kMaxTrials);
+  if (out["seed"].get<std::int64_t>() + out["trials"].get<std::int64_t>() - 1 > kMaxSeed)
+    throw FieldError("seed", "seed + trials - 1 must be at most " + std::to_string(kMaxSeed));
+  return out;
+}
+
+json experiment_trial_request(const json& experiment, int index) {
+  json out = json::object();
+  out["type"] = "carry";
+  out["parcours"] = experiment.at("parcours");
+  out["seed"] = experiment.at("seed").get<std::int64_t>() + index;
+  out["pace"] = "fast";
+  out["human"] = experiment.at("human");
+  out["max_sim_time_s"] = experiment.at("max_sim_time_s");
+  return out;
+}
+
+std::string validate_parcours_upload(const std::string& name, const json& body) {
+  if (name.empty() || name.size() > 64) throw FieldError("name", "must be 1..64 characters");
+  for (char c : name) {
+    const bool ok =
+        (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+    if (!ok) throw FieldError("name", "may contain only letters, digits, '_' and '-', got '" + name + "'");
+  }
+  if (!body.is_object()) throw FieldError("parcours", "must be a JSON object");
+  json named = body;
+  if (named.contains("name") && named.at("name") != name)
+    throw FieldError("parcours.name",
+                     "must match the URL's name '" + name + "', got " + named.at("name").dump());
+  named["name"] = name;
+  const std::string text = named.dump();
+  try {
+    sim::parse_parcours(text, "parcours");
+  } catch (const sim::ParcoursError& e) {
+    throw FieldError("parcours", e.what());
+  }
+  return text;
+}
+
+sim::TrialConfig trial_config(const json& request, const ParcoursSource& parcours) {
+  sim::TrialConfig config;
+  config.parcours = resolve_parcours(request.at("parcours"), parcours);
+  config.seed = request.at("seed").get<std::uint64_t>();
+  apply_human(request.at("human"), config.world.human);
+  config.max_sim_time_s = request.at("max_sim_time_s").get<double>();
+  config.pace = request.at("pace") == "realtime" ? 1.0 : 0.0;
+  return config;
+}
+
+}  // namespace cocarry::server

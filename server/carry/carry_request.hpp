@@ -1,0 +1,59 @@
+#pragma once
+// Validation of the carry API's request bodies (POST /api/tasks, POST /api/experiments,
+// PUT /api/parcours/{name}) and their translation into a trial configuration. Every
+// rejection names the offending field, so the API can answer 400 with it.
+
+#include <cstdint>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+namespace cocarry::sim {
+struct TrialConfig;
+}
+
+namespace cocarry::server {
+
+// A request field that is missing, of the wrong type or out of range.
+class FieldError : public std::runtime_error {
+ public:
+  FieldError(std::string field, const std::string& message)
+      : std::runtime_error(field + ": " + message), field_(std::move(field)) {}
+  const std::string& field() const { return field_; }
+
+ private:
+  std::string field_;
+};
+
+inline constexpr std::int64_t kMaxSeed = 4294967295;  // seeds are 32-bit unsigned over the API
+inline constexpr int kMaxTrials = 100;
+inline constexpr double kMinSimTimeS = 1.0, kMaxSimTimeS = 1000.0;
+inline constexpr double kDefaultSimTimeS = 400.0;  // TrialConfig's default
+
+// The JSON text of a parcours by name (built-in or stored by the user), or nullopt.
+using ParcoursSource = std::function<std::optional<std::string>(const std::string& name)>;
+
+// POST /api/tasks: {"type":"carry","parcours":name|{object},"seed":1,"pace":"realtime"|"fast",
+// "human":{HumanParams field: value},"max_sim_time_s":400}. Returns the request with
+// defaults filled in (type carry, seed 1, pace fast, human {}, max_sim_time_s 400).
+// Unknown fields are refused. Throws FieldError.
+nlohmann::json validate_carry_request(const nlohmann::json& body, const ParcoursSource& parcours);
+
+// POST /api/experiments: {"parcours":...,"trials":1..100,"seed":S,"human":{},
+// "max_sim_time_s":400}; defaults seed 1, trials 10. Throws FieldError.
+nlohmann::json validate_experiment_request(const nlohmann::json& body, const ParcoursSource& parcours);
+
+// The carry request of trial `index` (seed + index, pace fast) of a validated experiment.
+nlohmann::json experiment_trial_request(const nlohmann::json& experiment, int index);
+
+// PUT /api/parcours/{name}: the name must be 1..64 of [A-Za-z0-9_-]; the body must parse
+// as a parcours. Returns the JSON text to store (its "name" set to `name`). Throws FieldError.
+std::string validate_parcours_upload(const std::string& name, const nlohmann::json& body);
+
+// The trial configuration of a validated carry request. Throws FieldError (e.g. when a
+// stored parcours it names has become invalid).
+sim::TrialConfig trial_config(const nlohmann::json& request, const ParcoursSource& parcours);
+
+}  // namespace cocarry::server

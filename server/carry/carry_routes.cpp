@@ -1,0 +1,357 @@
+#include "server/carry/carry_routes.hpp"
+
+#include <charconv>
+#include <nlohmann/json.hpp>
+#include <string_view>
+
+#include "core/devices/devices.hpp"
+#include "core/perception/surfel_map.hpp"
+#include "server/carry/camera_png.hpp"
+#include "server/carry/carry_request.hpp"
+#include "server/carry/carry_service.hpp"
+#include "server/hub.hpp"
+#include "server/router.hpp"
+#include "sim/world/parcours.hpp"
+
+namespace cocarry::server {
+namespace {
+
+using nlohmann::json;
+
+constexpr int kMaxPageLimit = 500;
+
+json text_or_null(const std::string& s) { return s.empty() ? json(nullptr) : json(s); }
+
+json task_json(const TaskRecord& t) {
+  json result = t.result_json.empty() ? json(nullptr) : json::parse(t.result_json, nullptr, false);
+  if (result.is_discarded()) result = nullptr;
+  json request = json::parse(t.request_json, nullptr, false);
+  if (request.is_discarded()) request = nullptr;
+  return {{"id", t.id},
+          {"type", t.type},
+          {"state", t.state},
+          {"phase", t.phase},
+          {"created_at", t.created_at},
+          {"started_at", text_or_null(t.started_at)},
+          {"finished_at", text_or_null(t.finished_at)},
+          {"progress", t.progress},
+          {"request", std::move(request)},
+          {"result", std::move(result)},
+          {"error", text_or_null(t.error)},
+          {"experiment", t.experiment_id == 0 ? json(nullptr) : json(t.experiment_id)}};
+}
+
+json experiment_json(const ExperimentRecord& e, const std::vector<TaskRecord>& trials) {
+  json table = e.result_json.empty() ? json(nullptr) : json::parse(e.result_json, nullptr, false);
+  if (table.is_discarded()) table = nullptr;
+  json request = json::parse(e.request_json, nullptr, false);
+  json list = json::array();
+  int finished = 0;
+  for (const TaskRecord& t : trials) {
+    json seed = nullptr;
+    if (const json r = json::parse(t.request_json, nullptr, false); r.is_object())
+      seed = r.value("seed", json());
+    list.push_back({{"id", t.id},
+                    {"state", t.state},
+                    {"phase", t.phase},
+                    {"seed", seed},
+                    {"error", text_or_null(t.error)}});
+    if (t.state != "queued" && t.state != "running") ++finished;
+  }
+  return {{"id", e.id},
+          {"state", e.state},
+          {"created_at", e.created_at},
+          {"finished_at", text_or_null(e.finished_at)},
+          {"request", request.is_discarded() ? json(nullptr) : request},
+          {"finished", finished},
+          {"total", static_cast<int>(trials.size())},
+          {"trials", std::move(list)},
+          {"table", std::move(table)}};
+}
+
+// Decimal id > 0; anything else names no resource (404).
+std::int64_t parse_id(const ApiRequest& request, std::string_view what) {
+  const std::string& text = request.params.at("id");
+  std::int64_t id = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
+  if (ec != std::errc() || end != text.data() + text.size() || id <= 0)
+    throw ApiError(404, "no " + std::string(what) + " with id '" + text + "'", std::string(kProblemNotFound));
+  return id;
+}
+
+int query_int(const ApiRequest& request, const std::string& name, int fallback, int min, int max) {
+  const auto it = request.query.find(name);
+  if (it == request.query.end()) return fallback;
+  int value = 0;
+  const auto [end, ec] = std::from_chars(it->second.data(), it->second.data() + it->second.size(), value);
+  if (ec != std::errc() || end != it->second.data() + it->second.size() || value < min || value > max)
+    throw FieldError(name, "must be an integer in " + std::to_string(min) + ".." + std::to_string(max) +
+                               ", got '" + it->second + "'");
+  return value;
+}
+
+bool is_builtin(const std::string& name) {
+  for (const std::string& b : sim::builtin_parcours_names())
+    if (b == name) return true;
+  return false;
+}
+
+// Turns a FieldError into 400 problem+json with the field named in "field" and "detail".
+Handler guarded(Handler handler) {
+  return [handler = std::move(handler)](const ApiRequest& request) {
+    try {
+      return handler(request);
+    } catch (const FieldError& e) {
+      json problem = problem_json(400, e.what(), kProblemBadRequest, request.path);
+      problem["field"] = e.field();
+      ApiResponse r = ApiResponse::json(400, problem);
+      r.content_type = "application/problem+json";
+      return r;
+    }
+  };
+}
+
+ApiResponse png_response(std::string bytes) {
+  ApiResponse r;
+  r.status = 200;
+  r.content_type = "image/png";
+  r.body = std::move(bytes);
+  r.headers.emplace_back("Cache-Control", "no-store");
+  return r;
+}
+
+}  // namespace
+
+void add_carry_routes(Router& router, CarryService& service) {
+  CarryService* s = &service;
+
+  router.add(
+      "POST", "/api/tasks",
+      {"Submit a carry task: {type:\"carry\", parcours: name or object, seed, pace: realtime|fast, human: "
+       "{HumanParams overrides}, max_sim_time_s: 1..1000 (default 400)}",
+       {{201, "the task, queued; Location names it"},
+        {400, "a field is invalid (named in field)"},
+        {413, "body too large"},
+        {415, "not JSON"}},
+       BodyKind::kJson},
+      guarded([s](const ApiRequest& request) {
+        const json valid = validate_carry_request(request.body, s->parcours_source());
+        const TaskRecord task = s->submit_task(valid);
+        ApiResponse r = ApiResponse::json(201, task_json(task));
+        r.headers.emplace_back("Location", "/api/tasks/" + std::to_string(task.id));
+        return r;
+      }));
+
+  router.add(
+      "GET", "/api/tasks",
+      {"List tasks, newest first; ?state=queued|running|succeeded|failed|canceled, ?limit=1..500 (50), "
+       "?offset=",
+       {{200, "{tasks:[...], total, limit, offset}"}, {400, "a query parameter is invalid"}},
+       BodyKind::kNone},
+      guarded([s](const ApiRequest& request) {
+        TaskQuery query;
+        if (const auto it = request.query.find("state"); it != request.query.end()) {
+          static const char* kStates[] = {"queued", "running", "succeeded", "failed", "canceled"};
+          bool ok = false;
+          for (const char* st : kStates) ok = ok || it->second == st;
+          if (!ok)
+            throw FieldError(
+                "state", "must be queued, running, succeeded, failed or canceled, got '" + it->second + "'");
+          query.state = it->second;
+        }
+        query.limit = query_int(request, "limit", 50, 1, kMaxPageLimit);
+        query.offset = query_int(request, "offset", 0, 0, 1 << 30);
+        json list = json::array();
+        for (const TaskRecord& t : s->store().tasks(query)) list.push_back(task_json(t));
+        return ApiResponse::json(200, {{"tasks", std::move(list)},
+                                       {"total", s->store().count_tasks(query.state)},
+                                       {"limit", query.limit},
+                                       {"offset", query.offset}});
+      }));
+
+  router.add("GET", "/api/tasks/{id}",
+             {"One task: id, state, phase, created_at, started_at, finished_at, progress, result, error",
+              {{200, "the task"}, {404, "no such task"}},
+              BodyKind::kNone},
+             [s](const ApiRequest& request) {
+               const std::int64_t id = parse_id(request, "task");
+               const auto task = s->store().task(id);
+               if (!task)
+                 throw ApiError(404, "no task with id " + std::to_string(id), std::string(kProblemNotFound));
+               return ApiResponse::json(200, task_json(*task));
+             });
+
+  router.add("POST", "/api/tasks/{id}/cancel",
+             {"Cancel a task: a queued one at once, a running one after the robot stopped safely",
+              {{200, "the task (state canceled, or still running while it stops)"},
+               {404, "no such task"},
+               {409, "the task has already finished"}},
+              BodyKind::kNone},
+             [s](const ApiRequest& request) {
+               const std::int64_t id = parse_id(request, "task");
+               switch (s->cancel(id)) {
+                 case CarryService::CancelOutcome::not_found:
+                   throw ApiError(404, "no task with id " + std::to_string(id),
+                                  std::string(kProblemNotFound));
+                 case CarryService::CancelOutcome::already_finished:
+                   throw ApiError(409, "task " + std::to_string(id) + " has already finished (" +
+                                           s->store().task(id).value_or(TaskRecord{}).state + ")");
+                 case CarryService::CancelOutcome::canceled:
+                 case CarryService::CancelOutcome::requested:
+                   break;
+               }
+               json body = task_json(s->store().task(id).value_or(TaskRecord{}));
+               body["cancel_requested"] = true;
+               return ApiResponse::json(200, body);
+             });
+
+  router.add(
+      "POST", "/api/experiments",
+      {"Run the paper's experiment: {parcours, trials: 1..100 (10), seed (1), human, max_sim_time_s}; trials "
+       "use seeds seed..seed+trials-1",
+       {{201, "the experiment; Location names it"}, {400, "a field is invalid (named in field)"}},
+       BodyKind::kJson},
+      guarded([s](const ApiRequest& request) {
+        const json valid = validate_experiment_request(request.body, s->parcours_source());
+        const ExperimentRecord e = s->submit_experiment(valid);
+        ApiResponse r = ApiResponse::json(201, experiment_json(e, s->store().experiment_tasks(e.id)));
+        r.headers.emplace_back("Location", "/api/experiments/" + std::to_string(e.id));
+        return r;
+      }));
+
+  router.add(
+      "GET", "/api/experiments/{id}",
+      {"An experiment: its trials and Table I (per trial durations, mean, std, beside the paper's) so far",
+       {{200, "the experiment"}, {404, "no such experiment"}},
+       BodyKind::kNone},
+      [s](const ApiRequest& request) {
+        const std::int64_t id = parse_id(request, "experiment");
+        const auto e = s->store().experiment(id);
+        if (!e)
+          throw ApiError(404, "no experiment with id " + std::to_string(id), std::string(kProblemNotFound));
+        return ApiResponse::json(200, experiment_json(*e, s->store().experiment_tasks(id)));
+      });
+
+  router.add(
+      "GET", "/api/parcours",
+      {"The parcours: built-in ones and those stored with PUT",
+       {{200, "{parcours:[{name, builtin, description}]}"}},
+       BodyKind::kNone},
+      [s](const ApiRequest&) {
+        json list = json::array();
+        for (const std::string& name : sim::builtin_parcours_names()) {
+          const json p = json::parse(sim::builtin_parcours_json(name), nullptr, false);
+          list.push_back({{"name", name}, {"builtin", true}, {"description", p.value("description", "")}});
+        }
+        for (const std::string& name : s->store().parcours_names()) {
+          const json p = json::parse(s->store().parcours(name).value_or("{}"), nullptr, false);
+          list.push_back({{"name", name},
+                          {"builtin", false},
+                          {"description", p.is_object() ? p.value("description", "") : ""}});
+        }
+        return ApiResponse::json(200, {{"parcours", std::move(list)}});
+      });
+
+  router.add("GET", "/api/parcours/{name}",
+             {"One parcours as JSON (schema in sim/parcours/README.md)",
+              {{200, "the parcours"}, {404, "no such parcours"}},
+              BodyKind::kNone},
+             [s](const ApiRequest& request) {
+               const std::string& name = request.params.at("name");
+               const auto text = s->parcours_source()(name);
+               if (!text)
+                 throw ApiError(404, "no parcours named '" + name + "'", std::string(kProblemNotFound));
+               ApiResponse r;
+               r.body = *text;
+               return r;
+             });
+
+  router.add(
+      "PUT", "/api/parcours/{name}",
+      {"Store a parcours under a name (validated; survives restarts); built-in names cannot be replaced",
+       {{201, "created"},
+        {200, "replaced"},
+        {400, "invalid parcours (the field is named)"},
+        {409, "a built-in parcours has this name"}},
+       BodyKind::kJson},
+      guarded([s](const ApiRequest& request) {
+        const std::string& name = request.params.at("name");
+        if (is_builtin(name))
+          throw ApiError(409, "parcours '" + name + "' is built in and cannot be replaced");
+        const std::string text = validate_parcours_upload(name, request.body);
+        const bool existed = s->store().parcours(name).has_value();
+        s->store().put_parcours(name, text);
+        ApiResponse r = ApiResponse::json(existed ? 200 : 201, {{"name", name}, {"builtin", false}});
+        r.headers.emplace_back("Location", "/api/parcours/" + name);
+        return r;
+      }));
+
+  router.add("GET", "/api/telemetry",
+             {"The live robot's latest telemetry snapshot (as on the WebSocket topic telemetry)",
+              {{200, "the snapshot"}},
+              BodyKind::kNone},
+             [s](const ApiRequest&) {
+               ApiResponse r;
+               r.body = s->latest_telemetry();
+               return r;
+             });
+
+  auto camera = [s](bool depth) {
+    return [s, depth](const ApiRequest&) {
+      RgbdFrame frame;
+      if (!s->latest_frame(frame))
+        throw ApiError(503, "the live robot has not produced a camera frame yet; submit a realtime task");
+      return png_response(depth ? depth_png(frame) : rgb_png(frame));
+    };
+  };
+  router.add("GET", "/api/camera/rgb.png",
+             {"The live robot's latest colour image (PNG)",
+              {{200, "image/png"}, {503, "no frame yet"}},
+              BodyKind::kNone},
+             camera(false));
+  router.add("GET", "/api/camera/depth.png",
+             {"The live robot's latest depth image, colour-mapped, invalid pixels black (PNG)",
+              {{200, "image/png"}, {503, "no frame yet"}},
+              BodyKind::kNone},
+             camera(true));
+
+  router.add(
+      "GET", "/api/surfels",
+      {"Surfels (means, normals, colours, sizes) of ?map=model (the learned table model, default) or "
+       "?map=scene (the live robot's latest frame, camera frame)",
+       {{200, "{levels:[{resolution_m, surfels:[...]}]}"}, {400, "bad map"}, {503, "not available yet"}},
+       BodyKind::kNone},
+      guarded([s](const ApiRequest& request) {
+        const auto it = request.query.find("map");
+        const std::string map = it == request.query.end() ? "model" : it->second;
+        ApiResponse r;
+        if (map == "model") {
+          const auto text = s->model_surfels_json();
+          if (!text) throw ApiError(503, "the table model is still being learned; retry in a moment");
+          r.body = *text;
+        } else if (map == "scene") {
+          RgbdFrame frame;
+          if (!s->latest_frame(frame))
+            throw ApiError(503, "the live robot has not produced a camera frame yet; submit a realtime task");
+          SurfelMap scene;
+          scene.add_frame(frame, Eigen::Isometry3d::Identity());
+          scene.finalize();
+          r.body = scene.to_json();
+        } else {
+          throw FieldError("map", "must be model or scene, got '" + map + "'");
+        }
+        return r;
+      }));
+}
+
+std::shared_ptr<CarryService> install_carry_api(Router& router, Hub& hub,
+                                                const std::filesystem::path& data_dir) {
+  CarryServiceParams params;
+  params.data_dir = data_dir;
+  auto service = std::make_shared<CarryService>(
+      params, [&hub](const std::string& topic, std::string text) { hub.publish(topic, std::move(text)); });
+  add_carry_routes(router, *service);
+  return service;
+}
+
+}  // namespace cocarry::server

@@ -1,0 +1,377 @@
+#include "server/carry/carry_service.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+
+#include "server/carry/telemetry_json.hpp"
+#include "sim/trial/run_trial.hpp"
+#include "sim/trial/trial_json.hpp"
+#include "sim/world/parcours.hpp"
+
+namespace cocarry::server {
+namespace {
+
+using nlohmann::json;
+
+// Rough share of a carry done when a phase starts, for the task's "progress".
+double phase_progress(const std::string& phase) {
+  static const std::pair<const char*, double> kTable[] = {
+      {"wait_partner", 0.02}, {"approach", 0.05}, {"relocalize", 0.05}, {"grasp", 0.2},
+      {"wait_lift", 0.3},     {"lift", 0.35},     {"follow", 0.4},      {"regrasp", 0.4},
+      {"lower", 0.85},        {"release", 0.92},  {"done", 0.98}};
+  for (const auto& [name, value] : kTable)
+    if (phase == name) return value;
+  return 0.0;  // safe_stop, failed: keep what was reached
+}
+
+bool is_finished_state(const std::string& state) { return state != "queued" && state != "running"; }
+
+std::string parcours_name(const json& request) {
+  const json& p = request.at("parcours");
+  if (p.is_string()) return p.get<std::string>();
+  return p.value("name", std::string("inline"));
+}
+
+}  // namespace
+
+// Runs inside run_trial on the worker's thread.
+class CarryService::Observer final : public sim::TrialObserver {
+ public:
+  Observer(CarryService& service, std::int64_t id, std::shared_ptr<std::atomic<bool>> cancel, bool live)
+      : service_(service), id_(id), cancel_(std::move(cancel)), live_(live) {}
+
+  bool cancel_requested() override { return cancel_->load() || service_.stopping_.load(); }
+
+  void on_phase(const std::string& phase, double /*t_s*/) override {
+    progress_ = std::max(progress_, phase_progress(phase));
+    service_.store_.update_progress(id_, phase, progress_);
+    service_.publish_task(id_, "running", phase);
+  }
+
+  void on_telemetry(const sim::TrialTelemetry& telemetry) override {
+    if (!live_) return;
+    std::string text = telemetry_json(telemetry, id_).dump();
+    service_.publish_("telemetry", text);
+    std::lock_guard lock(service_.telemetry_mutex_);
+    service_.telemetry_ = std::move(text);
+    if (telemetry.frame != nullptr && telemetry.frame->stamp_s != last_frame_stamp_s_) {
+      last_frame_stamp_s_ = telemetry.frame->stamp_s;
+      // assign() reuses the buffers' capacity after the first frame.
+      RgbdFrame& f = *service_.frame_;
+      f.stamp_s = telemetry.frame->stamp_s;
+      f.intrinsics = telemetry.frame->intrinsics;
+      f.rgb.assign(telemetry.frame->rgb.begin(), telemetry.frame->rgb.end());
+      f.depth_m.assign(telemetry.frame->depth_m.begin(), telemetry.frame->depth_m.end());
+      service_.has_frame_ = true;
+    }
+  }
+
+ private:
+  CarryService& service_;
+  std::int64_t id_;
+  std::shared_ptr<std::atomic<bool>> cancel_;
+  bool live_;
+  double progress_ = 0;
+  double last_frame_stamp_s_ = -1;
+};
+
+CarryService::CarryService(const CarryServiceParams& params, PublishFn publish)
+    : params_(params),
+      publish_(publish ? std::move(publish) : PublishFn([](const std::string&, std::string) {})),
+      store_(params.data_dir),
+      frame_(std::make_unique<RgbdFrame>()) {
+  telemetry_ = idle_telemetry_json(0).dump();
+  const int failed = store_.fail_interrupted(kInterruptedReason);
+  if (failed > 0)
+    spdlog::warn("carry: {} task(s) were running when the server stopped; marked failed", failed);
+  {
+    std::lock_guard lock(mutex_);
+    for (const TaskRecord& task : store_.queued_tasks()) enqueue_locked(task);
+    if (!fast_queue_.empty() || !live_queue_.empty())
+      spdlog::info("carry: re-queued {} fast and {} realtime task(s)", fast_queue_.size(),
+                   live_queue_.size());
+  }
+  int workers =
+      params_.fast_workers > 0 ? params_.fast_workers : static_cast<int>(std::thread::hardware_concurrency());
+  workers = std::max(workers, 1);
+  threads_.emplace_back([this] { live_worker(); });
+  for (int i = 0; i < workers; ++i) threads_.emplace_back([this] { fast_worker(); });
+}
+
+CarryService::~CarryService() { shutdown(); }
+
+ParcoursSource CarryService::parcours_source() {
+  return [this](const std::string& name) -> std::optional<std::string> {
+    for (const std::string& builtin : sim::builtin_parcours_names())
+      if (builtin == name) return std::string(sim::builtin_parcours_json(name));
+    return store_.parcours(name);
+  };
+}
+
+void CarryService::enqueue_locked(const TaskRecord& task) {
+  json request = json::parse(task.request_json, nullptr, false);
+  if (request.is_discarded() || !request.is_object()) {
+    store_.finish_task(task.id, "failed", "", "stored request is not valid JSON");
+    return;
+  }
+  if (task.experiment_id != 0 && !experiment_results_.contains(task.experiment_id)) {
+    const auto experiment = store_.experiment(task.experiment_id);
+    if (!experiment || is_finished_state(experiment->state)) {
+      store_.finish_task(task.id, "failed", "", "its experiment ended: " + std::string(kInterruptedReason));
+      return;
+    }
+    experiment_results_[task.experiment_id];
+  }
+  (request.value("pace", std::string("fast")) == "realtime" ? live_queue_ : fast_queue_).push_back(task.id);
+  wake_.notify_all();
+}
+
+TaskRecord CarryService::submit_task(const json& request) {
+  TaskRecord task;
+  {
+    std::lock_guard lock(mutex_);
+    task = store_.create_task("carry", request.dump());
+    enqueue_locked(task);
+  }
+  publish_task(task.id, task.state, task.phase);
+  return task;
+}
+
+ExperimentRecord CarryService::submit_experiment(const json& request) {
+  ExperimentRecord experiment;
+  std::vector<TaskRecord> trials;
+  {
+    std::lock_guard lock(mutex_);
+    experiment = store_.create_experiment(request.dump());
+    experiment_results_[experiment.id];
+    const int n = request.at("trials").get<int>();
+    for (int i = 0; i < n; ++i) {
+      trials.push_back(
+          store_.create_task("carry", experiment_trial_request(request, i).dump(), experiment.id));
+      enqueue_locked(trials.back());
+    }
+  }
+  for (const TaskRecord& t : trials) publish_task(t.id, t.state, t.phase);
+  return experiment;
+}
+
+CarryService::CancelOutcome CarryService::cancel(std::int64_t id) {
+  std::int64_t experiment_id = 0;
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = running_.find(id); it != running_.end()) {
+      it->second->store(true);
+      return CancelOutcome::requested;
+    }
+    const auto task = store_.task(id);
+    if (!task) return CancelOutcome::not_found;
+    if (is_finished_state(task->state)) return CancelOutcome::already_finished;
+    // Queued: the worker that takes it will find it no longer queued.
+    if (!store_.finish_task(id, "canceled", "", "canceled by the user"))
+      return CancelOutcome::already_finished;
+    std::erase(fast_queue_, id);
+    std::erase(live_queue_, id);
+    experiment_id = task->experiment_id;
+    wake_.notify_all();
+  }
+  publish_task(id, "canceled", "");
+  if (experiment_id != 0) experiment_trial_finished(experiment_id);
+  return CancelOutcome::canceled;
+}
+
+std::string CarryService::latest_telemetry() const {
+  std::lock_guard lock(telemetry_mutex_);
+  return telemetry_;
+}
+
+bool CarryService::latest_frame(RgbdFrame& out) const {
+  std::lock_guard lock(telemetry_mutex_);
+  if (!has_frame_) return false;
+  out = *frame_;
+  return true;
+}
+
+std::optional<std::string> CarryService::model_surfels_json() const {
+  std::lock_guard lock(telemetry_mutex_);
+  return model_json_;
+}
+
+bool CarryService::wait_idle(double timeout_s) {
+  std::unique_lock lock(mutex_);
+  return wake_.wait_for(lock, std::chrono::duration<double>(timeout_s),
+                        [this] { return fast_queue_.empty() && live_queue_.empty() && running_.empty(); });
+}
+
+void CarryService::shutdown() {
+  {
+    std::unique_lock lock(mutex_);
+    if (stop_) return;
+    stop_ = true;
+    stopping_ = true;
+    wake_.notify_all();
+    // Running trials see cancel_requested() and stop the robot; give them a moment.
+    const bool ended = wake_.wait_for(lock, std::chrono::duration<double>(params_.shutdown_timeout_s),
+                                      [this] { return running_.empty(); });
+    if (!ended) {
+      for (const auto& [id, flag] : running_) {
+        if (store_.finish_task(id, "failed", "", kInterruptedReason))
+          spdlog::warn("carry: task {} still running at shutdown; marked failed", id);
+      }
+    }
+  }
+  for (std::thread& t : threads_) t.join();
+  threads_.clear();
+}
+
+void CarryService::fast_worker() {
+  for (;;) {
+    std::int64_t id = 0;
+    auto flag = std::make_shared<std::atomic<bool>>(false);
+    {
+      std::unique_lock lock(mutex_);
+      wake_.wait(lock, [this] { return stop_ || !fast_queue_.empty(); });
+      if (stop_) return;
+      id = fast_queue_.front();
+      fast_queue_.pop_front();
+      running_[id] = flag;
+    }
+    run_task(id, flag, false);
+    std::lock_guard lock(mutex_);
+    running_.erase(id);
+    wake_.notify_all();
+  }
+}
+
+void CarryService::live_worker() {
+  if (params_.warm_up_model) {
+    // Learned once per process; later trials reuse it.
+    try {
+      std::string model = sim::default_table_model().to_json();
+      std::lock_guard lock(telemetry_mutex_);
+      model_json_ = std::move(model);
+    } catch (const std::exception& e) {
+      spdlog::error("carry: learning the table model failed: {}", e.what());
+    }
+  }
+  const auto idle_period = std::chrono::duration<double>(1.0 / std::max(params_.idle_telemetry_hz, 0.01));
+  for (;;) {
+    std::int64_t id = 0;
+    auto flag = std::make_shared<std::atomic<bool>>(false);
+    std::size_t queued = 0;
+    {
+      std::unique_lock lock(mutex_);
+      wake_.wait_for(lock, idle_period, [this] { return stop_ || !live_queue_.empty(); });
+      if (stop_) return;
+      if (!live_queue_.empty()) {
+        id = live_queue_.front();
+        live_queue_.pop_front();
+        running_[id] = flag;
+      }
+      queued = live_queue_.size();
+    }
+    if (id == 0) {
+      std::string text = idle_telemetry_json(static_cast<std::int64_t>(queued)).dump();
+      publish_("telemetry", text);
+      set_telemetry(std::move(text));
+      continue;
+    }
+    run_task(id, flag, true);
+    set_telemetry(idle_telemetry_json(static_cast<std::int64_t>(queued)).dump());
+    std::lock_guard lock(mutex_);
+    running_.erase(id);
+    wake_.notify_all();
+  }
+}
+
+void CarryService::set_telemetry(std::string text) {
+  std::lock_guard lock(telemetry_mutex_);
+  telemetry_ = std::move(text);
+}
+
+void CarryService::run_task(std::int64_t id, const std::shared_ptr<std::atomic<bool>>& cancel, bool live) {
+  const std::optional<TaskRecord> task = store_.task(id);
+  if (!task || !store_.mark_running(id)) return;  // canceled while queued
+  if (task->experiment_id != 0) store_.mark_experiment_running(task->experiment_id);
+  publish_task(id, "running", "");
+
+  sim::TrialConfig config;
+  try {
+    config = trial_config(json::parse(task->request_json), parcours_source());
+  } catch (const std::exception& e) {
+    finish(id, "failed", "", std::string("invalid request: ") + e.what(), task->experiment_id);
+    return;
+  }
+  config.pace = live ? params_.realtime_pace : 0.0;
+  config.render_threads = 1;
+  if (live) config.telemetry_rate_hz = params_.live_telemetry_hz;
+
+  Observer observer(*this, id, cancel, live);
+  sim::TrialResult result;
+  try {
+    result = sim::run_trial(config, &observer);
+  } catch (const std::exception& e) {
+    finish(id, "failed", "", std::string("trial failed to run: ") + e.what(), task->experiment_id);
+    return;
+  }
+  std::string state, error;
+  if (stopping_) {
+    state = "failed", error = kInterruptedReason;
+  } else if (cancel->load()) {
+    state = "canceled", error = "canceled by the user";
+  } else {
+    state = result.success ? "succeeded" : "failed", error = result.failure;
+  }
+  if (task->experiment_id != 0 && !stopping_) {
+    std::lock_guard lock(mutex_);
+    if (auto it = experiment_results_.find(task->experiment_id); it != experiment_results_.end())
+      it->second[id] = result;
+  }
+  finish(id, state, sim::to_json(result).dump(), error, task->experiment_id);
+}
+
+void CarryService::finish(std::int64_t id, const std::string& state, const std::string& result_json,
+                          const std::string& error, std::int64_t experiment_id) {
+  if (store_.finish_task(id, state, result_json, error)) {
+    const auto task = store_.task(id);
+    publish_task(id, state, task ? task->phase : "");
+  }
+  if (experiment_id != 0) experiment_trial_finished(experiment_id);
+}
+
+void CarryService::experiment_trial_finished(std::int64_t experiment_id) {
+  if (stopping_) return;  // the experiment is failed at the next start
+  const auto experiment = store_.experiment(experiment_id);
+  if (!experiment) return;
+  const std::vector<TaskRecord> trials = store_.experiment_tasks(experiment_id);
+  std::vector<sim::TrialResult> results;
+  int finished = 0;
+  bool canceled = false;
+  {
+    std::lock_guard lock(mutex_);
+    const auto& done = experiment_results_[experiment_id];
+    for (const TaskRecord& t : trials) {
+      if (is_finished_state(t.state)) ++finished;
+      canceled = canceled || t.state == "canceled";
+      if (auto it = done.find(t.id); it != done.end()) results.push_back(it->second);
+    }
+  }
+  const json request = json::parse(experiment->request_json);
+  json table = sim::to_json(sim::summarize_experiment(parcours_name(request), results));
+  table["finished"] = finished;
+  table["total"] = static_cast<int>(trials.size());
+  if (finished < static_cast<int>(trials.size())) {
+    store_.update_experiment_result(experiment_id, table.dump());
+    return;
+  }
+  store_.finish_experiment(experiment_id, canceled ? "canceled" : "succeeded", table.dump());
+  std::lock_guard lock(mutex_);
+  experiment_results_.erase(experiment_id);
+}
+
+void CarryService::publish_task(std::int64_t id, const std::string& state, const std::string& phase) {
+  publish_("task", task_event_json(id, state, phase).dump());
+}
+
+}  // namespace cocarry::server

@@ -1,0 +1,127 @@
+#pragma once
+// The carry service behind the REST API: it owns the Store, a worker pool that runs
+// `fast` carry tasks and experiment trials (each in a world of its own, as fast as
+// possible, identical results for identical seeds) and "the live robot": one thread that
+// runs `realtime` tasks one at a time, paced to the wall clock, whose telemetry is what
+// the dashboard shows. Every state change is persisted before it is published, so a
+// restart finds it; tasks still queued at a stop are run after the next start, tasks
+// that were running are failed with a reason.
+//
+// Thread-safe. Calls made from network threads return quickly (no trial runs on them).
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "server/carry/carry_request.hpp"
+#include "server/carry/store.hpp"
+#include "sim/trial/trial_result.hpp"
+
+namespace cocarry {
+struct RgbdFrame;
+}
+
+namespace cocarry::server {
+
+struct CarryServiceParams {
+  std::filesystem::path data_dir = "data";  // holds cocarry.sqlite3
+  int fast_workers = 0;                     // threads for fast tasks and trials; 0 = one per core
+  double realtime_pace = 1.0;               // the live robot's pace (1 = wall clock)
+  // Telemetry rate of the live robot in robot time; above 20 Hz because the runner emits
+  // on control cycles (10 ms), so a 20 Hz request can leave 60 ms gaps.
+  double live_telemetry_hz = 25.0;
+  double idle_telemetry_hz = 1.0;   // rate of the idle snapshot while the live robot waits
+  double shutdown_timeout_s = 2.0;  // running tasks still running after this are failed
+  bool warm_up_model = true;        // learn the table model at start (GET /api/surfels?map=model)
+};
+
+// Publishes a message on a hub topic ("telemetry", "task"); must not block.
+using PublishFn = std::function<void(const std::string& topic, std::string text)>;
+
+inline constexpr const char* kInterruptedReason = "server stopped while the task was running";
+
+class CarryService {
+ public:
+  // Opens the store, fails tasks that were running when the server died, re-queues the
+  // queued ones and starts the threads. Throws std::runtime_error if the store cannot
+  // be opened (configuration time).
+  CarryService(const CarryServiceParams& params, PublishFn publish);
+  ~CarryService();  // shutdown()
+  CarryService(const CarryService&) = delete;
+  CarryService& operator=(const CarryService&) = delete;
+
+  Store& store() { return store_; }
+  // Built-in parcours first, then those stored by PUT /api/parcours/{name}.
+  ParcoursSource parcours_source();
+
+  // Precondition: `request` passed validate_carry_request.
+  TaskRecord submit_task(const nlohmann::json& request);
+  // Precondition: `request` passed validate_experiment_request. Creates the experiment
+  // and one task per trial.
+  ExperimentRecord submit_experiment(const nlohmann::json& request);
+
+  enum class CancelOutcome { canceled, requested, already_finished, not_found };
+  // A queued task is canceled at once; a running one is asked to stop (the robot stops
+  // safely, then the task ends canceled).
+  CancelOutcome cancel(std::int64_t id);
+
+  // The latest telemetry JSON text of the live robot (idle snapshot when it has no task).
+  std::string latest_telemetry() const;
+  // Copies the live robot's latest camera frame; false when there is none yet.
+  bool latest_frame(RgbdFrame& out) const;
+  // SurfelMap::to_json of the learned table model; nullopt while it is being learned.
+  std::optional<std::string> model_surfels_json() const;
+
+  // Blocks until nothing is queued or running (for tests); false on timeout.
+  bool wait_idle(double timeout_s);
+
+  // Stops the threads: running tasks are asked to stop and are failed with
+  // kInterruptedReason; queued tasks stay queued (run after the next start). Idempotent.
+  void shutdown();
+
+ private:
+  class Observer;
+  void enqueue_locked(const TaskRecord& task);
+  void fast_worker();
+  void live_worker();
+  void run_task(std::int64_t id, const std::shared_ptr<std::atomic<bool>>& cancel, bool live);
+  void finish(std::int64_t id, const std::string& state, const std::string& result_json,
+              const std::string& error, std::int64_t experiment_id);
+  void experiment_trial_finished(std::int64_t experiment_id);
+  void publish_task(std::int64_t id, const std::string& state, const std::string& phase);
+  void set_telemetry(std::string text);
+
+  CarryServiceParams params_;
+  PublishFn publish_;
+  Store store_;
+
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stop_ = false;
+  std::atomic<bool> stopping_{false};
+  std::deque<std::int64_t> fast_queue_, live_queue_;
+  std::map<std::int64_t, std::shared_ptr<std::atomic<bool>>> running_;  // id -> cancel flag
+  // Results of the trials of experiments still running: experiment id -> task id -> result.
+  std::map<std::int64_t, std::map<std::int64_t, sim::TrialResult>> experiment_results_;
+
+  mutable std::mutex telemetry_mutex_;
+  std::string telemetry_;
+  std::unique_ptr<RgbdFrame> frame_;
+  bool has_frame_ = false;
+  std::optional<std::string> model_json_;
+
+  std::vector<std::thread> threads_;  // last: started after the members above exist
+};
+
+}  // namespace cocarry::server

@@ -1,0 +1,333 @@
+#include "server/carry/store.hpp"
+
+#include <sqlite3.h>
+
+#include <chrono>
+#include <ctime>
+#include <mutex>
+#include <stdexcept>
+
+namespace cocarry::server {
+namespace {
+
+constexpr const char* kSchema = R"sql(
+PRAGMA journal_mode = WAL;
+PRAGMA synchronous = FULL;
+PRAGMA foreign_keys = ON;
+CREATE TABLE IF NOT EXISTS experiments (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  state TEXT NOT NULL,
+  request TEXT NOT NULL,
+  result TEXT NOT NULL DEFAULT '',
+  created_at TEXT NOT NULL,
+  finished_at TEXT NOT NULL DEFAULT ''
+);
+CREATE TABLE IF NOT EXISTS tasks (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  type TEXT NOT NULL,
+  state TEXT NOT NULL,
+  phase TEXT NOT NULL DEFAULT '',
+  request TEXT NOT NULL,
+  result TEXT NOT NULL DEFAULT '',
+  error TEXT NOT NULL DEFAULT '',
+  progress REAL NOT NULL DEFAULT 0,
+  created_at TEXT NOT NULL,
+  started_at TEXT NOT NULL DEFAULT '',
+  finished_at TEXT NOT NULL DEFAULT '',
+  experiment_id INTEGER NOT NULL DEFAULT 0
+);
+CREATE INDEX IF NOT EXISTS tasks_by_state ON tasks(state, id);
+CREATE INDEX IF NOT EXISTS tasks_by_experiment ON tasks(experiment_id, id);
+CREATE TABLE IF NOT EXISTS parcours (
+  name TEXT PRIMARY KEY,
+  json TEXT NOT NULL,
+  updated_at TEXT NOT NULL
+);
+)sql";
+
+constexpr const char* kTaskColumns =
+    "id, type, state, phase, request, result, error, progress, created_at, started_at, finished_at, "
+    "experiment_id";
+
+// A prepared statement, finalised on scope exit.
+class Statement {
+ public:
+  Statement(sqlite3* db, const char* sql) : db_(db) {
+    if (sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) != SQLITE_OK)
+      throw std::runtime_error(std::string("sqlite: cannot prepare '") + sql + "': " + sqlite3_errmsg(db));
+  }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  Statement& bind(int index, const std::string& text) {
+    sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()), SQLITE_TRANSIENT);
+    return *this;
+  }
+  Statement& bind(int index, std::int64_t value) {
+    sqlite3_bind_int64(stmt_, index, value);
+    return *this;
+  }
+  Statement& bind(int index, double value) {
+    sqlite3_bind_double(stmt_, index, value);
+    return *this;
+  }
+  // True while there is a row; throws on errors.
+  bool step() {
+    const int rc = sqlite3_step(stmt_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    throw std::runtime_error(std::string("sqlite: ") + sqlite3_errmsg(db_));
+  }
+  std::string text(int column) const {
+    const auto* p = sqlite3_column_text(stmt_, column);
+    return p ? std::string(reinterpret_cast<const char*>(p), sqlite3_column_bytes(stmt_, column))
+             : std::string();
+  }
+  std::int64_t integer(int column) const { return sqlite3_column_int64(stmt_, column); }
+  double real(int column) const { return sqlite3_column_double(stmt_, column); }
+
+ private:
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+TaskRecord read_task(const Statement& s) {
+  TaskRecord t;
+  t.id = s.integer(0);
+  t.type = s.text(1);
+  t.state = s.text(2);
+  t.phase = s.text(3);
+  t.request_json = s.text(4);
+  t.result_json = s.text(5);
+  t.error = s.text(6);
+  t.progress = s.real(7);
+  t.created_at = s.text(8);
+  t.started_at = s.text(9);
+  t.finished_at = s.text(10);
+  t.experiment_id = s.integer(11);
+  return t;
+}
+
+ExperimentRecord read_experiment(const Statement& s) {
+  ExperimentRecord e;
+  e.id = s.integer(0);
+  e.state = s.text(1);
+  e.request_json = s.text(2);
+  e.result_json = s.text(3);
+  e.created_at = s.text(4);
+  e.finished_at = s.text(5);
+  return e;
+}
+
+}  // namespace
+
+std::string utc_now_iso8601() {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t seconds = std::chrono::system_clock::to_time_t(now);
+  const auto ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
+  std::tm utc{};
+  gmtime_r(&seconds, &utc);
+  char buffer[40];
+  const size_t n = std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%S", &utc);
+  std::snprintf(buffer + n, sizeof buffer - n, ".%03dZ", static_cast<int>(ms));
+  return buffer;
+}
+
+struct Store::Impl {
+  sqlite3* db = nullptr;
+  std::mutex mutex;
+
+  void exec(const char* sql) {
+    char* message = nullptr;
+    if (sqlite3_exec(db, sql, nullptr, nullptr, &message) != SQLITE_OK) {
+      std::string what = message ? message : "unknown error";
+      sqlite3_free(message);
+      throw std::runtime_error("sqlite: " + what);
+    }
+  }
+};
+
+Store::Store(const std::filesystem::path& data_dir) : impl_(std::make_unique<Impl>()) {
+  std::filesystem::create_directories(data_dir);
+  const std::string file = (data_dir / "cocarry.sqlite3").string();
+  if (sqlite3_open_v2(file.c_str(), &impl_->db,
+                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
+                      nullptr) != SQLITE_OK) {
+    const std::string message = impl_->db ? sqlite3_errmsg(impl_->db) : "out of memory";
+    sqlite3_close(impl_->db);
+    throw std::runtime_error("cannot open database " + file + ": " + message);
+  }
+  sqlite3_busy_timeout(impl_->db, 5000);
+  impl_->exec(kSchema);
+}
+
+Store::~Store() { sqlite3_close(impl_->db); }
+
+int Store::fail_interrupted(const std::string& reason) {
+  std::lock_guard lock(impl_->mutex);
+  const std::string now = utc_now_iso8601();
+  Statement tasks(impl_->db,
+                  "UPDATE tasks SET state = 'failed', error = ?1, finished_at = ?2 WHERE state = 'running'");
+  tasks.bind(1, reason).bind(2, now).step();
+  const int changed = sqlite3_changes(impl_->db);
+  Statement experiments(impl_->db,
+                        "UPDATE experiments SET state = 'failed', finished_at = ?1 WHERE state = 'running'");
+  experiments.bind(1, now).step();
+  return changed;
+}
+
+TaskRecord Store::create_task(const std::string& type, const std::string& request_json,
+                              std::int64_t experiment_id) {
+  std::int64_t id = 0;
+  {
+    std::lock_guard lock(impl_->mutex);
+    Statement s(impl_->db,
+                "INSERT INTO tasks (type, state, request, created_at, experiment_id) VALUES (?1, 'queued', "
+                "?2, ?3, ?4)");
+    s.bind(1, type).bind(2, request_json).bind(3, utc_now_iso8601()).bind(4, experiment_id).step();
+    id = sqlite3_last_insert_rowid(impl_->db);
+  }
+  return *task(id);
+}
+
+std::optional<TaskRecord> Store::task(std::int64_t id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, (std::string("SELECT ") + kTaskColumns + " FROM tasks WHERE id = ?1").c_str());
+  s.bind(1, id);
+  if (!s.step()) return std::nullopt;
+  return read_task(s);
+}
+
+std::vector<TaskRecord> Store::tasks(const TaskQuery& query) {
+  std::lock_guard lock(impl_->mutex);
+  std::string sql = std::string("SELECT ") + kTaskColumns + " FROM tasks";
+  if (query.state) sql += " WHERE state = ?3";
+  sql += " ORDER BY id DESC LIMIT ?1 OFFSET ?2";
+  Statement s(impl_->db, sql.c_str());
+  s.bind(1, static_cast<std::int64_t>(query.limit)).bind(2, static_cast<std::int64_t>(query.offset));
+  if (query.state) s.bind(3, *query.state);
+  std::vector<TaskRecord> out;
+  while (s.step()) out.push_back(read_task(s));
+  return out;
+}
+
+std::int64_t Store::count_tasks(const std::optional<std::string>& state) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db,
+              state ? "SELECT COUNT(*) FROM tasks WHERE state = ?1" : "SELECT COUNT(*) FROM tasks");
+  if (state) s.bind(1, *state);
+  s.step();
+  return s.integer(0);
+}
+
+std::vector<TaskRecord> Store::experiment_tasks(std::int64_t experiment_id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(
+      impl_->db,
+      (std::string("SELECT ") + kTaskColumns + " FROM tasks WHERE experiment_id = ?1 ORDER BY id").c_str());
+  s.bind(1, experiment_id);
+  std::vector<TaskRecord> out;
+  while (s.step()) out.push_back(read_task(s));
+  return out;
+}
+
+bool Store::mark_running(std::int64_t id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db,
+              "UPDATE tasks SET state = 'running', started_at = ?2 WHERE id = ?1 AND state = 'queued'");
+  s.bind(1, id).bind(2, utc_now_iso8601()).step();
+  return sqlite3_changes(impl_->db) > 0;
+}
+
+std::vector<TaskRecord> Store::queued_tasks() {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(
+      impl_->db,
+      (std::string("SELECT ") + kTaskColumns + " FROM tasks WHERE state = 'queued' ORDER BY id").c_str());
+  std::vector<TaskRecord> out;
+  while (s.step()) out.push_back(read_task(s));
+  return out;
+}
+
+void Store::update_progress(std::int64_t id, const std::string& phase, double progress) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, "UPDATE tasks SET phase = ?2, progress = ?3 WHERE id = ?1 AND state = 'running'");
+  s.bind(1, id).bind(2, phase).bind(3, progress).step();
+}
+
+bool Store::finish_task(std::int64_t id, const std::string& state, const std::string& result_json,
+                        const std::string& error) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db,
+              "UPDATE tasks SET state = ?2, result = ?3, error = ?4, finished_at = ?5, "
+              "progress = CASE WHEN ?2 = 'succeeded' THEN 1 ELSE progress END "
+              "WHERE id = ?1 AND state IN ('queued', 'running')");
+  s.bind(1, id).bind(2, state).bind(3, result_json).bind(4, error).bind(5, utc_now_iso8601()).step();
+  return sqlite3_changes(impl_->db) > 0;
+}
+
+ExperimentRecord Store::create_experiment(const std::string& request_json) {
+  std::int64_t id = 0;
+  {
+    std::lock_guard lock(impl_->mutex);
+    Statement s(impl_->db, "INSERT INTO experiments (state, request, created_at) VALUES ('queued', ?1, ?2)");
+    s.bind(1, request_json).bind(2, utc_now_iso8601()).step();
+    id = sqlite3_last_insert_rowid(impl_->db);
+  }
+  return *experiment(id);
+}
+
+std::optional<ExperimentRecord> Store::experiment(std::int64_t id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db,
+              "SELECT id, state, request, result, created_at, finished_at FROM experiments WHERE id = ?1");
+  s.bind(1, id);
+  if (!s.step()) return std::nullopt;
+  return read_experiment(s);
+}
+
+void Store::mark_experiment_running(std::int64_t id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, "UPDATE experiments SET state = 'running' WHERE id = ?1 AND state = 'queued'");
+  s.bind(1, id).step();
+}
+
+void Store::finish_experiment(std::int64_t id, const std::string& state, const std::string& result_json) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, "UPDATE experiments SET state = ?2, result = ?3, finished_at = ?4 WHERE id = ?1");
+  s.bind(1, id).bind(2, state).bind(3, result_json).bind(4, utc_now_iso8601()).step();
+}
+
+void Store::update_experiment_result(std::int64_t id, const std::string& result_json) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, "UPDATE experiments SET result = ?2 WHERE id = ?1");
+  s.bind(1, id).bind(2, result_json).step();
+}
+
+void Store::put_parcours(const std::string& name, const std::string& json_text) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db,
+              "INSERT INTO parcours (name, json, updated_at) VALUES (?1, ?2, ?3) "
+              "ON CONFLICT(name) DO UPDATE SET json = excluded.json, updated_at = excluded.updated_at");
+  s.bind(1, name).bind(2, json_text).bind(3, utc_now_iso8601()).step();
+}
+
+std::optional<std::string> Store::parcours(const std::string& name) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, "SELECT json FROM parcours WHERE name = ?1");
+  s.bind(1, name);
+  if (!s.step()) return std::nullopt;
+  return s.text(0);
+}
+
+std::vector<std::string> Store::parcours_names() {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, "SELECT name FROM parcours ORDER BY name");
+  std::vector<std::string> out;
+  while (s.step()) out.push_back(s.text(0));
+  return out;
+}
+
+}  // namespace cocarry::server

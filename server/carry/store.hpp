@@ -1,0 +1,97 @@
+#pragma once
+// Durable record of everything users submit: carry tasks, experiments and their
+// results, in SQLite (WAL, synchronous=FULL) under the server's --data folder, so that
+// nothing submitted is lost when the server stops or dies.
+//
+// Thread-safe: one connection behind a mutex; calls are short.
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+struct sqlite3;
+
+namespace cocarry::server {
+
+struct TaskRecord {
+  std::int64_t id = 0;
+  std::string type;                                 // "carry"
+  std::string state;                                // queued | running | succeeded | failed | canceled
+  std::string phase;                                // carry phase while running
+  std::string request_json;                         // the request as accepted (validated) by the API
+  std::string result_json;                          // empty until finished
+  std::string error;                                // reason when failed
+  double progress = 0;                              // 0..1
+  std::string created_at, started_at, finished_at;  // ISO 8601 UTC, empty if not yet
+  std::int64_t experiment_id = 0;                   // 0 = submitted on its own
+};
+
+struct ExperimentRecord {
+  std::int64_t id = 0;
+  std::string state;  // queued | running | succeeded | failed | canceled
+  std::string request_json;
+  std::string result_json;
+  std::string created_at, finished_at;
+};
+
+struct TaskQuery {
+  std::optional<std::string> state;  // filter
+  int limit = 50;
+  int offset = 0;
+};
+
+class Store {
+ public:
+  // Opens or creates `data_dir`/cocarry.sqlite3. Throws std::runtime_error naming the
+  // file and SQLite's message if it cannot be opened.
+  explicit Store(const std::filesystem::path& data_dir);
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  // At start-up: tasks and experiments that were running when the server died are
+  // marked failed with `reason`; queued ones stay queued. Returns the tasks that were
+  // marked.
+  int fail_interrupted(const std::string& reason);
+
+  TaskRecord create_task(const std::string& type, const std::string& request_json,
+                         std::int64_t experiment_id = 0);
+  std::optional<TaskRecord> task(std::int64_t id);
+  std::vector<TaskRecord> tasks(const TaskQuery& query);  // newest first
+  std::int64_t count_tasks(const std::optional<std::string>& state);
+  std::vector<TaskRecord> experiment_tasks(std::int64_t experiment_id);  // oldest first
+
+  // Queued -> running; false when the task is no longer queued (e.g. canceled meanwhile).
+  bool mark_running(std::int64_t id);
+  // Tasks still queued, oldest first (re-queued at start-up).
+  std::vector<TaskRecord> queued_tasks();
+  void update_progress(std::int64_t id, const std::string& phase, double progress);
+  // Finishes a task (state succeeded, failed or canceled); returns false if it had
+  // already finished, so a cancel that races a finish is detectable.
+  bool finish_task(std::int64_t id, const std::string& state, const std::string& result_json,
+                   const std::string& error);
+
+  ExperimentRecord create_experiment(const std::string& request_json);
+  std::optional<ExperimentRecord> experiment(std::int64_t id);
+  void finish_experiment(std::int64_t id, const std::string& state, const std::string& result_json);
+  void mark_experiment_running(std::int64_t id);
+  // Stores the partial result (Table I so far) of an experiment that is still running.
+  void update_experiment_result(std::int64_t id, const std::string& result_json);
+
+  // User parcours (PUT /api/parcours/{name}): the validated JSON text by name.
+  void put_parcours(const std::string& name, const std::string& json_text);
+  std::optional<std::string> parcours(const std::string& name);
+  std::vector<std::string> parcours_names();  // sorted
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Current UTC time as ISO 8601 with milliseconds ("2026-12-14T19:20:25.123Z").
+std::string utc_now_iso8601();
+
+}  // namespace cocarry::server

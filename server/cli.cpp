@@ -1,0 +1,383 @@
+#include "server/cli.hpp"
+
+#include <arpa/inet.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <span>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/version.hpp"
+#include "server/cli_options.hpp"
+
+namespace cocarry::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using Error = OptionError;
+
+constexpr std::size_t kMaxBodyLimitBytes = std::size_t{1} << 30;
+constexpr int kMaxThreads = 64;
+
+const OptionSpec<ServeOptions> kServeOptions[] = {
+    {"--listen", "HOST:PORT", "address to listen on (default 127.0.0.1:8080; port 0 picks a free port)",
+     [](std::string_view v, ServeOptions& o) -> Error {
+       std::string host;
+       std::uint16_t port = 0;
+       if (auto e = parse_listen(v, host, port)) return e;
+       o.host = host;
+       o.port = port;
+       return std::nullopt;
+     }},
+    {"--data", "DIR", "directory for persistent data, created if missing (default ./data)",
+     [](std::string_view v, ServeOptions& o) -> Error {
+       if (v.empty()) return "expected a directory, got ''";
+       o.data_dir = std::string(v);
+       return std::nullopt;
+     }},
+    {"--web", "DIR", "root of the static dashboard files (default: the source tree's web/)",
+     [](std::string_view v, ServeOptions& o) -> Error {
+       if (v.empty()) return "expected a directory, got ''";
+       o.web_root = std::string(v);
+       return std::nullopt;
+     }},
+    {"--config", "FILE", "JSON configuration; its \"server\" section sets the options below",
+     [](std::string_view v, ServeOptions& o) -> Error {
+       if (v.empty()) return "expected a file, got ''";
+       o.config_file = std::string(v);
+       return std::nullopt;
+     }},
+    {"--body-limit", "BYTES", "largest accepted request body (default 1048576)",
+     [](std::string_view v, ServeOptions& o) -> Error {
+       std::size_t n = 0;
+       if (auto e = parse_integer<std::size_t>(v, 1, kMaxBodyLimitBytes, n)) return e;
+       o.body_limit_bytes = n;
+       return std::nullopt;
+     }},
+    {"--threads", "N", "network threads (default 2)",
+     [](std::string_view v, ServeOptions& o) -> Error {
+       int n = 0;
+       if (auto e = parse_integer<int>(v, 1, kMaxThreads, n)) return e;
+       o.threads = n;
+       return std::nullopt;
+     }},
+    {"--read-timeout", "SECONDS", "time allowed for a whole request or a keep-alive gap (default 15)",
+     [](std::string_view v, ServeOptions& o) -> Error {
+       double s = 0.0;
+       if (auto e = parse_positive_double(v, 3600.0, s)) return e;
+       o.read_timeout_s = s;
+       return std::nullopt;
+     }},
+    {"--heartbeat-hz", "HZ", "rate of the WebSocket heartbeat (default 1)",
+     [](std::string_view v, ServeOptions& o) -> Error {
+       double hz = 0.0;
+       if (auto e = parse_positive_double(v, 1000.0, hz)) return e;
+       o.heartbeat_hz = hz;
+       return std::nullopt;
+     }},
+};
+
+// Options the trial subcommands share.
+template <class Options>
+OptionError set_parcours(std::string_view v, Options& o) {
+  if (v.empty()) return "expected a built-in parcours name or a JSON file, got ''";
+  o.parcours = std::string(v);
+  return std::nullopt;
+}
+template <class Options>
+OptionError set_seed(std::string_view v, Options& o) {
+  return parse_integer<std::uint64_t>(v, 0, std::uint64_t{1} << 53, o.seed);
+}
+template <class Options>
+OptionError set_json(std::string_view, Options& o) {
+  o.json = true;
+  return std::nullopt;
+}
+
+const OptionSpec<RunOptions> kRunOptions[] = {
+    {"--parcours", "NAME|FILE", "parcours to carry through (parcours1, parcours2 or a JSON file); required",
+     set_parcours<RunOptions>},
+    {"--seed", "N", "seed of the trial (default 1)", set_seed<RunOptions>},
+    {"--json", "", "print the result as JSON", set_json<RunOptions>},
+};
+
+const OptionSpec<ExperimentOptions> kExperimentOptions[] = {
+    {"--parcours", "NAME|FILE", "parcours of the experiment; required", set_parcours<ExperimentOptions>},
+    {"--trials", "N", "number of trials, seeds S..S+N-1 (default 10)",
+     [](std::string_view v, ExperimentOptions& o) -> Error {
+       return parse_integer<int>(v, 1, 1000, o.trials);
+     }},
+    {"--seed", "S", "first seed (default 1)", set_seed<ExperimentOptions>},
+    {"--threads", "N", "trials run at once (default: one per core)",
+     [](std::string_view v, ExperimentOptions& o) -> Error {
+       return parse_integer<int>(v, 1, kMaxThreads, o.threads);
+     }},
+    {"--json", "", "print Table I and every trial's result as JSON", set_json<ExperimentOptions>},
+};
+
+const OptionSpec<RecordOptions> kRecordOptions[] = {
+    {"--parcours", "NAME|FILE", "parcours of the recorded trial; required", set_parcours<RecordOptions>},
+    {"--out", "DIR", "folder for the TUM RGB-D sequence (created); required",
+     [](std::string_view v, RecordOptions& o) -> Error {
+       if (v.empty()) return "expected a directory, got ''";
+       o.out_dir = std::string(v);
+       return std::nullopt;
+     }},
+    {"--seed", "N", "seed of the trial (default 1)", set_seed<RecordOptions>},
+    {"--resolution", "WxH", "160x120 (default) or 640x480",
+     [](std::string_view v, RecordOptions& o) -> Error {
+       if (v == "160x120")
+         o.width = 160, o.height = 120;
+       else if (v == "640x480")
+         o.width = 640, o.height = 480;
+       else
+         return "expected 160x120 or 640x480, got '" + std::string(v) + "'";
+       return std::nullopt;
+     }},
+    {"--duration", "SECONDS", "record at most this much sim time (default 60)",
+     [](std::string_view v, RecordOptions& o) -> Error {
+       return parse_positive_double(v, 3600.0, o.max_sim_time_s);
+     }},
+};
+
+ParsedCommandLine error(std::string message) {
+  return {ParseOutcome::kError, std::string(kProgram) + ": " + std::move(message), {}};
+}
+
+// Lifts a subcommand's ParsedOptions into the program's ParsedCommandLine.
+template <class Options>
+ParsedCommandLine lift(ParsedOptions<Options>&& p) {
+  return {p.outcome, std::move(p.text), CommandOptions{std::move(p.options)}};
+}
+
+// Adding a subcommand (run, experiment, record): give it an options struct and an
+// OptionSpec table (flags have an empty metavar), add the struct to CommandOptions in
+// cli.hpp, an entry to kCommands below, and an operator() to Runner in run_main.
+struct CommandSpec {
+  std::string_view name;
+  std::string_view summary;
+  ParsedCommandLine (*parse)(const std::vector<std::string>& args);
+};
+
+constexpr std::string_view kServeSummary =
+    "Run the HTTP/WebSocket server: the JSON API under /api/, telemetry on /ws and the dashboard.";
+
+constexpr std::string_view kRunSummary =
+    "Run one headless carry trial as fast as the machine allows and print its result.";
+constexpr std::string_view kExperimentSummary =
+    "Run N carry trials in parallel and print Table I beside the paper's figures.";
+constexpr std::string_view kRecordSummary =
+    "Record a carry trial's RGB-D frames with ground truth in the TUM RGB-D layout.";
+
+// Parses a trial subcommand and insists on its required options.
+template <class Options, std::size_t N>
+ParsedCommandLine parse_trial(std::string_view name, std::string_view summary,
+                              const OptionSpec<Options> (&specs)[N], const std::vector<std::string>& args,
+                              bool needs_out) {
+  ParsedOptions<Options> p =
+      parse_options<Options>(name, summary, specs, std::span<const std::string>(args).subspan(1));
+  if (p.outcome == ParseOutcome::kRun) {
+    if (p.options.parcours.empty()) return error(std::string(name) + ": --parcours is required");
+    if constexpr (requires { p.options.out_dir; })
+      if (needs_out && p.options.out_dir.empty()) return error(std::string(name) + ": --out is required");
+  }
+  return lift(std::move(p));
+}
+
+const CommandSpec kCommands[] = {
+    {"serve", kServeSummary,
+     [](const std::vector<std::string>& args) {
+       return lift(parse_options<ServeOptions>("serve", kServeSummary, kServeOptions,
+                                               std::span<const std::string>(args).subspan(1)));
+     }},
+    {"run", kRunSummary,
+     [](const std::vector<std::string>& args) {
+       return parse_trial("run", kRunSummary, kRunOptions, args, false);
+     }},
+    {"experiment", kExperimentSummary,
+     [](const std::vector<std::string>& args) {
+       return parse_trial("experiment", kExperimentSummary, kExperimentOptions, args, false);
+     }},
+    {"record", kRecordSummary,
+     [](const std::vector<std::string>& args) {
+       return parse_trial("record", kRecordSummary, kRecordOptions, args, true);
+     }},
+};
+
+std::string program_help() {
+  std::ostringstream s;
+  s << "usage: " << kProgram << " <command> [options]\n\n"
+    << "cocarry: a robot that carries a table together with a person.\n\ncommands:\n";
+  for (const auto& c : kCommands)
+    s << "  " << c.name << std::string(12 - c.name.size(), ' ') << c.summary << '\n';
+  s << "\noptions:\n  --help       show this help\n  --version    print the version\n\n"
+    << "Run '" << kProgram << " <command> --help' for the options of a command.\n";
+  return s.str();
+}
+
+// The "server" section of the configuration file, or null.
+nlohmann::json load_server_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument("cannot read configuration file '" + path + "'");
+  nlohmann::json doc = nlohmann::json::parse(in, nullptr, false);
+  if (doc.is_discarded()) throw std::invalid_argument("configuration file '" + path + "' is not valid JSON");
+  if (!doc.is_object())
+    throw std::invalid_argument("configuration file '" + path + "' must hold a JSON object");
+  if (!doc.contains("server")) return nullptr;
+  const nlohmann::json& section = doc["server"];
+  if (!section.is_object())
+    throw std::invalid_argument("configuration '" + path + "': \"server\" must be an object");
+  return section;
+}
+
+std::string config_string(const nlohmann::json& section, const char* key, const std::string& file) {
+  const auto& v = section.at(key);
+  if (!v.is_string())
+    throw std::invalid_argument("configuration '" + file + "': server." + key + " must be a string, got " +
+                                v.dump());
+  return v.get<std::string>();
+}
+
+double config_number(const nlohmann::json& section, const char* key, const std::string& file) {
+  const auto& v = section.at(key);
+  if (!v.is_number())
+    throw std::invalid_argument("configuration '" + file + "': server." + key + " must be a number, got " +
+                                v.dump());
+  return v.get<double>();
+}
+
+std::size_t config_count(const nlohmann::json& section, const char* key, const std::string& file) {
+  const auto& v = section.at(key);
+  if (!v.is_number_unsigned()) {
+    throw std::invalid_argument("configuration '" + file + "': server." + key +
+                                " must be a non-negative integer, got " + v.dump());
+  }
+  return v.get<std::size_t>();
+}
+
+void apply_server_config(const nlohmann::json& section, const std::string& file, server::ServerParams& p) {
+  const fs::path base = fs::path(file).parent_path();
+  auto path_of = [&](const std::string& s) { return fs::path(s).is_absolute() ? s : (base / s).string(); };
+  for (const auto& [key, value] : section.items()) {
+    const char* k = key.c_str();
+    if (key == "listen") {
+      std::string text = config_string(section, k, file);
+      if (auto e = parse_listen(text, p.host, p.port))
+        throw std::invalid_argument("configuration '" + file + "': server.listen: " + *e);
+    } else if (key == "data_dir") {
+      p.data_dir = path_of(config_string(section, k, file));
+    } else if (key == "web_root") {
+      p.web_root = path_of(config_string(section, k, file));
+    } else if (key == "body_limit_bytes") {
+      p.body_limit_bytes = config_count(section, k, file);
+    } else if (key == "header_limit_bytes") {
+      p.header_limit_bytes = config_count(section, k, file);
+    } else if (key == "threads") {
+      p.threads = static_cast<int>(std::min<std::size_t>(config_count(section, k, file), 1 << 20));
+    } else if (key == "ws_queue_messages") {
+      p.ws_queue_messages = config_count(section, k, file);
+    } else if (key == "ws_send_buffer_bytes") {
+      p.ws_send_buffer_bytes = config_count(section, k, file);
+    } else if (key == "write_timeout_s") {
+      p.write_timeout_s = config_number(section, k, file);
+    } else if (key == "read_timeout_s") {
+      p.read_timeout_s = config_number(section, k, file);
+    } else if (key == "heartbeat_hz") {
+      p.heartbeat_hz = config_number(section, k, file);
+    } else if (key == "shutdown_grace_s") {
+      p.shutdown_grace_s = config_number(section, k, file);
+    } else {
+      throw std::invalid_argument("configuration '" + file + "': unknown key server." + key);
+    }
+  }
+}
+
+template <class T>
+void check_range(const char* name, T value, T min, T max) {
+  if (!(value >= min && value <= max)) {
+    std::ostringstream s;
+    s << name << " must be in [" << min << ", " << max << "], got " << value;
+    throw std::invalid_argument(s.str());
+  }
+}
+
+}  // namespace
+
+std::optional<std::string> parse_listen(std::string_view text, std::string& host, std::uint16_t& port) {
+  const std::string quoted = "'" + std::string(text) + "'";
+  const auto colon = text.rfind(':');
+  if (colon == std::string_view::npos || colon == 0) return "expected HOST:PORT, got " + quoted;
+  std::string_view h = text.substr(0, colon);
+  std::string_view port_text = text.substr(colon + 1);
+  std::string candidate;
+  if (h.front() == '[') {
+    if (h.size() < 3 || h.back() != ']') return "expected [IPv6]:PORT, got " + quoted;
+    candidate = std::string(h.substr(1, h.size() - 2));
+    in6_addr a6{};
+    if (inet_pton(AF_INET6, candidate.c_str(), &a6) != 1) return "not an IPv6 address in " + quoted;
+  } else if (h == "localhost") {
+    candidate = "127.0.0.1";
+  } else {
+    candidate = std::string(h);
+    in_addr a4{};
+    if (inet_pton(AF_INET, candidate.c_str(), &a4) != 1) return "not an IPv4 address in " + quoted;
+  }
+  std::uint16_t p = 0;
+  if (auto e = parse_integer<std::uint16_t>(port_text, 0, 65535, p)) return "bad port: " + *e;
+  host = candidate;
+  port = p;
+  return std::nullopt;
+}
+
+ParsedCommandLine parse_command_line(const std::vector<std::string>& args) {
+  if (args.empty()) return error("missing command (try '" + std::string(kProgram) + " --help')");
+  const std::string& first = args.front();
+  if (first == "--help" || first == "-h" || first == "help") return {ParseOutcome::kHelp, program_help(), {}};
+  if (first == "--version") return {ParseOutcome::kHelp, std::string(kProgram) + " " + kVersion + "\n", {}};
+  for (const auto& c : kCommands) {
+    if (c.name == first) return c.parse(args);
+  }
+  if (first.starts_with("-"))
+    return error("unknown option '" + first + "' (try '" + std::string(kProgram) + " --help')");
+  return error("unknown command '" + first + "' (try '" + std::string(kProgram) + " --help')");
+}
+
+server::ServerParams resolve_server_params(const ServeOptions& o) {
+  server::ServerParams p;
+  p.web_root = (fs::path(kSourceDir) / "web").string();
+  if (o.config_file) {
+    nlohmann::json section = load_server_config(*o.config_file);
+    if (!section.is_null()) apply_server_config(section, *o.config_file, p);
+  }
+  if (o.host) p.host = *o.host;
+  if (o.port) p.port = *o.port;
+  if (o.data_dir) p.data_dir = *o.data_dir;
+  if (o.web_root) p.web_root = *o.web_root;
+  if (o.body_limit_bytes) p.body_limit_bytes = *o.body_limit_bytes;
+  if (o.threads) p.threads = *o.threads;
+  if (o.read_timeout_s) p.read_timeout_s = *o.read_timeout_s;
+  if (o.heartbeat_hz) p.heartbeat_hz = *o.heartbeat_hz;
+
+  check_range<std::size_t>("body_limit_bytes", p.body_limit_bytes, 1, kMaxBodyLimitBytes);
+  check_range<std::size_t>("header_limit_bytes", p.header_limit_bytes, 256, 1 << 20);
+  check_range<int>("threads", p.threads, 1, kMaxThreads);
+  check_range<std::size_t>("ws_queue_messages", p.ws_queue_messages, 1, 1 << 16);
+  check_range<double>("read_timeout_s", p.read_timeout_s, 1e-3, 3600.0);
+  check_range<std::size_t>("ws_send_buffer_bytes", p.ws_send_buffer_bytes, 0, 1 << 26);
+  check_range<double>("write_timeout_s", p.write_timeout_s, 1e-3, 3600.0);
+  check_range<double>("heartbeat_hz", p.heartbeat_hz, 1e-3, 1000.0);
+  check_range<double>("shutdown_grace_s", p.shutdown_grace_s, 0.0, 60.0);
+
+  std::error_code ec;
+  if (!fs::is_directory(p.web_root, ec))
+    throw std::invalid_argument("web root '" + p.web_root + "' is not a directory");
+  fs::create_directories(p.data_dir, ec);
+  if (ec || !fs::is_directory(p.data_dir)) {
+    throw std::invalid_argument("cannot create data directory '" + p.data_dir + "': " + ec.message());
+  }
+  return p;
+}
+
+}  // namespace cocarry::cli

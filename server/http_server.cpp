@@ -1,0 +1,599 @@
+// The only translation unit that includes Boost.Beast/Asio (they are slow to compile).
+// Structure after Beast's advanced-server and websocket-chat-multi examples: a
+// listener, one http_session per connection (on its own strand), a websocket_session
+// after an upgrade on /ws, and the shared hub.
+#include "server/http_server.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <array>
+#include <atomic>
+#include <boost/asio/dispatch.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/asio/write.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <chrono>
+#include <condition_variable>
+#include <filesystem>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string_view>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+#include "core/version.hpp"
+#include "server/api.hpp"
+#include "server/hub.hpp"
+#include "server/router.hpp"
+#include "server/static_files.hpp"
+
+namespace cocarry::server {
+namespace {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+namespace fs = std::filesystem;
+using tcp = net::ip::tcp;
+using error_code = beast::error_code;
+
+const std::string kServerName = std::string("cocarry/") + kVersion;
+
+std::chrono::steady_clock::duration seconds(double s) {
+  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(s));
+}
+
+std::string_view sv(beast::string_view s) { return {s.data(), s.size()}; }
+
+std::string peer_of(const tcp::socket& socket) {
+  error_code ec;
+  auto ep = socket.remote_endpoint(ec);
+  if (ec) return "?";
+  return ep.address().to_string() + ":" + std::to_string(ep.port());
+}
+
+// Everything a connection needs to know about the server, and the registry used to
+// close connections at shutdown.
+class Connection {
+ public:
+  virtual ~Connection() = default;
+  // Called from any thread: begin closing (posts to the connection's strand).
+  virtual void shutdown() = 0;
+};
+
+class Connections {
+ public:
+  void add(const std::shared_ptr<Connection>& c) {
+    std::lock_guard lock(mutex_);
+    map_[c.get()] = c;
+  }
+  void remove(const Connection* c) {
+    std::lock_guard lock(mutex_);
+    map_.erase(c);
+  }
+  void shutdown_all() {
+    std::vector<std::weak_ptr<Connection>> all;
+    {
+      std::lock_guard lock(mutex_);
+      for (auto& [_, weak] : map_) all.push_back(weak);
+    }
+    for (auto& weak : all) {
+      if (auto c = weak.lock()) c->shutdown();
+    }
+  }
+  std::size_t size() const {
+    std::lock_guard lock(mutex_);
+    return map_.size();
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::unordered_map<const Connection*, std::weak_ptr<Connection>> map_;
+};
+
+struct Context {
+  Context(ServerParams p, const Router& r, Hub& h) : params(std::move(p)), router(r), hub(h) {}
+  ServerParams params;
+  const Router& router;
+  Hub& hub;
+  fs::path web_root;  // canonical
+  std::atomic<bool> stopping{false};
+  Connections connections;
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+};
+
+http::response<http::string_body> to_http(const ApiResponse& r, unsigned version, bool keep_alive) {
+  http::response<http::string_body> res{static_cast<http::status>(r.status), version};
+  res.set(http::field::server, kServerName);
+  res.set(http::field::content_type, r.content_type);
+  res.set(http::field::cache_control, "no-store");
+  for (const auto& [name, value] : r.headers) res.set(name, value);
+  res.keep_alive(keep_alive);
+  res.body() = r.body;
+  res.prepare_payload();
+  return res;
+}
+
+// ---------------------------------------------------------------------------------
+class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
+                         public HubClient,
+                         public Connection {
+ public:
+  WebsocketSession(tcp::socket&& socket, Context& ctx)
+      : ws_(std::move(socket)),
+        ctx_(ctx),
+        queue_(ctx.params.ws_queue_messages),
+        peer_(peer_of(ws_.next_layer().socket())) {}
+
+  ~WebsocketSession() override {
+    ctx_.hub.leave(this);
+    ctx_.connections.remove(this);
+    spdlog::info("ws closed peer={} dropped={}", peer_, queue_.dropped());
+  }
+
+  void run(http::request<http::string_body> req) {
+    ctx_.connections.add(shared_from_this());
+    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    ws_.set_option(websocket::stream_base::decorator(
+        [](websocket::response_type& res) { res.set(http::field::server, kServerName); }));
+    ws_.read_message_max(64 * 1024);
+    ws_.async_accept(req, beast::bind_front_handler(&WebsocketSession::on_accept, shared_from_this()));
+  }
+
+  void deliver(std::shared_ptr<const HubMessage> message) override {
+    net::post(ws_.get_executor(), [self = shared_from_this(), message = std::move(message)] {
+      self->on_deliver(*message, message);
+    });
+  }
+
+  void shutdown() override {
+    net::post(ws_.get_executor(), [self = shared_from_this()] { self->start_close(); });
+  }
+
+ private:
+  void on_accept(error_code ec) {
+    if (ec) {
+      spdlog::warn("ws handshake failed peer={} error=\"{}\"", peer_, ec.message());
+      return;
+    }
+    accepted_ = true;
+    spdlog::info("ws open peer={}", peer_);
+    if (ctx_.stopping) return start_close();
+    ctx_.hub.join(shared_from_this());
+    do_read();
+  }
+
+  void do_read() {
+    ws_.async_read(buffer_, beast::bind_front_handler(&WebsocketSession::on_read, shared_from_this()));
+  }
+
+  void on_read(error_code ec, std::size_t) {
+    if (ec) return;  // closed by the peer, timed out or shut down: the session ends
+    const std::string text = beast::buffers_to_string(buffer_.data());
+    buffer_.consume(buffer_.size());
+    nlohmann::json reply;
+    if (auto err = subscription_.apply(text)) {
+      reply = {{"topic", "error"}, {"detail", *err}};
+    } else {
+      reply = {
+          {"topic", "subscribed"},
+          {"topics", subscription_.all_topics() ? std::vector<std::string>{"*"} : subscription_.topics()},
+          {"rate_hz", subscription_.rate_hz()}};
+    }
+    enqueue(std::make_shared<const std::string>(
+        reply.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
+    do_read();
+  }
+
+  void on_deliver(const HubMessage& message, const std::shared_ptr<const HubMessage>& keep) {
+    if (closing_ || !accepted_) return;
+    const double now_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    if (!subscription_.accept(message.topic, now_s)) return;
+    const std::size_t dropped_before = queue_.dropped();
+    // Aliasing constructor: shares ownership of the hub message, no copy of the text.
+    enqueue(std::shared_ptr<const std::string>(keep, &message.text));
+    if (queue_.dropped() != dropped_before) ctx_.hub.count_dropped(queue_.dropped() - dropped_before);
+  }
+
+  void enqueue(std::shared_ptr<const std::string> text) {
+    if (closing_) return;
+    if (queue_.push(std::move(text))) do_write();
+  }
+
+  void do_write() {
+    ws_.text(true);
+    ws_.async_write(net::buffer(queue_.front()),
+                    beast::bind_front_handler(&WebsocketSession::on_write, shared_from_this()));
+  }
+
+  void on_write(error_code ec, std::size_t) {
+    if (ec) return;
+    if (queue_.pop()) return do_write();
+    if (closing_) do_close();
+  }
+
+  void start_close() {
+    if (closing_) return;
+    closing_ = true;
+    queue_.clear_waiting();
+    if (!accepted_) {
+      beast::get_lowest_layer(ws_).close();
+      return;
+    }
+    if (!queue_.in_flight()) do_close();  // else on_write closes after the write in flight
+  }
+
+  void do_close() {
+    ws_.async_close(websocket::close_code::going_away, [self = shared_from_this()](error_code) {});
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  Context& ctx_;
+  beast::flat_buffer buffer_;
+  SendQueue queue_;
+  Subscription subscription_;
+  std::string peer_;
+  bool accepted_ = false;
+  bool closing_ = false;
+};
+
+// ---------------------------------------------------------------------------------
+class HttpSession : public std::enable_shared_from_this<HttpSession>, public Connection {
+ public:
+  HttpSession(tcp::socket&& socket, Context& ctx)
+      : stream_(std::move(socket)), ctx_(ctx), peer_(peer_of(stream_.socket())) {}
+  ~HttpSession() override { ctx_.connections.remove(this); }
+
+  void run() {
+    ctx_.connections.add(shared_from_this());
+    net::dispatch(stream_.get_executor(),
+                  beast::bind_front_handler(&HttpSession::do_read, shared_from_this()));
+  }
+
+  void shutdown() override {
+    net::post(stream_.get_executor(), [self = shared_from_this()] {
+      self->close_after_write_ = true;
+      if (!self->writing_) {
+        error_code ec;
+        self->stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
+        self->stream_.close();
+      }
+    });
+  }
+
+ private:
+  void do_read() {
+    if (ctx_.stopping || close_after_write_) return lingering_close();
+    parser_.emplace();
+    parser_->body_limit(ctx_.params.body_limit_bytes);
+    parser_->header_limit(static_cast<std::uint32_t>(ctx_.params.header_limit_bytes));
+    // One deadline for header and body together: a client dripping bytes cannot extend it.
+    stream_.expires_after(seconds(ctx_.params.read_timeout_s));
+    http::async_read_header(stream_, buffer_, *parser_,
+                            beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
+  }
+
+  void on_header(error_code ec, std::size_t bytes) {
+    if (ec) return on_read(ec, bytes);
+    // A client waiting for "100 Continue" gets it only once the header is acceptable
+    // (the parser has already checked Content-Length against the body limit).
+    if (beast::iequals(parser_->get()[http::field::expect], "100-continue")) {
+      static constexpr std::string_view kContinue = "HTTP/1.1 100 Continue\r\n\r\n";
+      net::async_write(stream_, net::buffer(kContinue.data(), kContinue.size()),
+                       [self = shared_from_this()](error_code wec, std::size_t) {
+                         if (wec) return;
+                         self->read_body();
+                       });
+      return;
+    }
+    read_body();
+  }
+
+  void read_body() {
+    http::async_read(stream_, buffer_, *parser_,
+                     beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
+  }
+
+  void on_read(error_code ec, std::size_t) {
+    if (ec == http::error::end_of_stream || ec == net::error::operation_aborted) return lingering_close();
+    if (ec == beast::error::timeout) {
+      spdlog::warn("http read timeout peer={} timeout_s={}", peer_, ctx_.params.read_timeout_s);
+      return;  // tcp_stream closed the socket
+    }
+    if (ec == http::error::body_limit) {
+      return send_problem(413,
+                          "request body exceeds " + std::to_string(ctx_.params.body_limit_bytes) + " bytes");
+    }
+    if (ec == http::error::header_limit) {
+      return send_problem(
+          431, "request header exceeds " + std::to_string(ctx_.params.header_limit_bytes) + " bytes");
+    }
+    if (ec && ec.category() == http::make_error_code(http::error::end_of_stream).category()) {
+      // Beast's http error category: a malformed request.
+      return send_problem(400, "malformed HTTP request: " + ec.message());
+    }
+    if (ec) {
+      if (ec != net::error::eof && ec != net::error::connection_reset) {
+        spdlog::debug("http read error peer={} error=\"{}\"", peer_, ec.message());
+      }
+      return;
+    }
+
+    http::request<http::string_body>& req = parser_->get();
+    const std::string_view target = sv(req.target());
+    const std::string_view path = target.substr(0, target.find('?'));
+
+    if (websocket::is_upgrade(req)) {
+      if (path == "/ws") {
+        // The websocket stream has its own timeouts.
+        stream_.expires_never();
+        if (ctx_.params.ws_send_buffer_bytes > 0) {
+          error_code opt_ec;
+          stream_.socket().set_option(
+              net::socket_base::send_buffer_size(static_cast<int>(ctx_.params.ws_send_buffer_bytes)), opt_ec);
+        }
+        std::make_shared<WebsocketSession>(stream_.release_socket(), ctx_)->run(parser_->release());
+        return;
+      }
+      return respond(req, problem_response(404, "WebSocket is served on /ws only", kProblemNotFound, path));
+    }
+    if (path == "/ws") {
+      ApiResponse r =
+          problem_response(426, "GET /ws must be a WebSocket upgrade", kProblemUpgradeRequired, path);
+      r.headers.emplace_back("Upgrade", "websocket");
+      return respond(req, r);
+    }
+    if (path == "/api" || path.starts_with("/api/")) {
+      const RawRequest raw{sv(req.method_string()), target, sv(req[http::field::content_type]), req.body()};
+      return respond(req, ctx_.router.dispatch(raw));
+    }
+    serve_static(req);
+  }
+
+  void serve_static(const http::request<http::string_body>& req) {
+    const std::string_view target = sv(req.target());
+    if (req.method() != http::verb::get && req.method() != http::verb::head) {
+      ApiResponse r = problem_response(405, "static files allow GET and HEAD only", kProblemMethodNotAllowed,
+                                       target.substr(0, target.find('?')));
+      r.headers.emplace_back("Allow", "GET, HEAD");
+      return respond(req, r);
+    }
+    StaticLookup found = resolve_static_path(ctx_.web_root, target);
+    if (found.status != 200) {
+      spdlog::info("http static refused peer={} target=\"{}\" status={} reason=\"{}\"", peer_, target,
+                   found.status, found.reason);
+      return respond(req, problem_response(found.status, found.status == 404 ? "no such file" : found.reason,
+                                           {}, target.substr(0, target.find_first_of("?#"))));
+    }
+    http::file_body::value_type body;
+    error_code ec;
+    body.open(found.file.c_str(), beast::file_mode::scan, ec);
+    if (ec) return respond(req, problem_response(404, "no such file", {}, target));
+    const auto size = body.size();
+    const std::string type(mime_type(found.file.filename().string()));
+    auto fill = [&](auto& res) {
+      res.set(http::field::server, kServerName);
+      res.set(http::field::content_type, type);
+      res.set(http::field::cache_control, "no-cache");
+      res.set("X-Content-Type-Options", "nosniff");
+      res.content_length(size);
+      res.keep_alive(req.keep_alive());
+    };
+    log_request(req, 200);
+    if (req.method() == http::verb::head) {
+      http::response<http::empty_body> res{http::status::ok, req.version()};
+      fill(res);
+      return send(std::move(res), !req.keep_alive());
+    }
+    http::response<http::file_body> res{std::piecewise_construct, std::make_tuple(std::move(body)),
+                                        std::make_tuple(http::status::ok, req.version())};
+    fill(res);
+    send(std::move(res), !req.keep_alive());
+  }
+
+  void log_request(const http::request<http::string_body>& req, int status) {
+    spdlog::debug("http request peer={} method={} target=\"{}\" status={}", peer_, sv(req.method_string()),
+                  sv(req.target()), status);
+  }
+
+  void respond(const http::request<http::string_body>& req, const ApiResponse& r) {
+    log_request(req, r.status);
+    send(to_http(r, req.version(), req.keep_alive()), !req.keep_alive());
+  }
+
+  // An error before a complete request: answer and close.
+  void send_problem(int status, const std::string& detail) {
+    spdlog::info("http refused peer={} status={} detail=\"{}\"", peer_, status, detail);
+    std::string_view instance;
+    if (parser_ && parser_->is_header_done()) instance = sv(parser_->get().target());
+    send(to_http(problem_response(status, detail, {}, instance), 11, false), true);
+  }
+
+  template <class Body>
+  void send(http::response<Body>&& res, bool close) {
+    auto sp = std::make_shared<http::response<Body>>(std::move(res));
+    response_ = sp;
+    writing_ = true;
+    stream_.expires_after(seconds(ctx_.params.write_timeout_s));
+    http::async_write(stream_, *sp, [self = shared_from_this(), close](error_code ec, std::size_t) {
+      self->writing_ = false;
+      self->response_.reset();
+      if (ec) return;
+      if (close) return self->lingering_close();
+      self->do_read();
+    });
+  }
+
+  // Half-close, then read and discard what the client still sends for a short while,
+  // so that it gets our response (e.g. a 413 sent before its body) instead of a reset.
+  void lingering_close() {
+    error_code ec;
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    if (ec || ctx_.stopping) return;
+    stream_.expires_at(std::chrono::steady_clock::now() + std::chrono::seconds(1));
+    drain();
+  }
+
+  void drain() {
+    stream_.async_read_some(net::buffer(drain_), [self = shared_from_this()](error_code ec, std::size_t) {
+      if (!ec) self->drain();
+    });
+  }
+
+  beast::tcp_stream stream_;
+  Context& ctx_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  std::shared_ptr<void> response_;
+  std::array<char, 4096> drain_{};
+  std::string peer_;
+  bool writing_ = false;
+  bool close_after_write_ = false;
+};
+
+// ---------------------------------------------------------------------------------
+class Listener : public std::enable_shared_from_this<Listener> {
+ public:
+  Listener(net::io_context& ioc, const tcp::endpoint& endpoint, Context& ctx)
+      : ioc_(ioc), acceptor_(net::make_strand(ioc)), retry_(acceptor_.get_executor()), ctx_(ctx) {
+    acceptor_.open(endpoint.protocol());
+    acceptor_.set_option(net::socket_base::reuse_address(true));
+    acceptor_.bind(endpoint);
+    acceptor_.listen(net::socket_base::max_listen_connections);
+  }
+
+  tcp::endpoint local_endpoint() const { return acceptor_.local_endpoint(); }
+
+  void run() { do_accept(); }
+
+  void stop() {
+    net::post(acceptor_.get_executor(), [self = shared_from_this()] {
+      error_code ec;
+      self->acceptor_.close(ec);
+      self->retry_.cancel();
+    });
+  }
+
+ private:
+  void do_accept() {
+    acceptor_.async_accept(net::make_strand(ioc_),
+                           beast::bind_front_handler(&Listener::on_accept, shared_from_this()));
+  }
+
+  void on_accept(error_code ec, tcp::socket socket) {
+    if (!acceptor_.is_open() || ctx_.stopping) return;
+    if (ec) {
+      // E.g. out of file descriptors: back off instead of spinning.
+      spdlog::error("accept failed error=\"{}\"", ec.message());
+      retry_.expires_after(std::chrono::milliseconds(100));
+      retry_.async_wait([self = shared_from_this()](error_code wait_ec) {
+        if (!wait_ec) self->do_accept();
+      });
+      return;
+    }
+    error_code opt_ec;
+    socket.set_option(tcp::no_delay(true), opt_ec);
+    std::make_shared<HttpSession>(std::move(socket), ctx_)->run();
+    do_accept();
+  }
+
+  net::io_context& ioc_;
+  tcp::acceptor acceptor_;
+  net::steady_timer retry_;
+  Context& ctx_;
+};
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------
+struct HttpServer::Impl {
+  Impl(ServerParams params, const Router& router, Hub& hub)
+      : ctx(std::move(params), router, hub), ioc(ctx.params.threads) {}
+
+  // Destroyed in reverse order: the listener, then the io_context (which destroys the
+  // sessions its pending handlers own), then the context those sessions refer to.
+  Context ctx;
+  net::io_context ioc;
+  std::shared_ptr<Listener> listener;
+  std::vector<std::thread> threads;
+  std::mutex mutex;
+  std::condition_variable done;
+  int running = 0;
+  bool stopped = false;
+};
+
+HttpServer::HttpServer(ServerParams params, const Router& router, Hub& hub)
+    : impl_(std::make_unique<Impl>(std::move(params), router, hub)) {}
+
+HttpServer::~HttpServer() { stop(); }
+
+std::string HttpServer::start() {
+  Impl& m = *impl_;
+  if (m.listener) throw std::logic_error("HttpServer::start called twice");
+  std::error_code fs_ec;
+  m.ctx.web_root = fs::canonical(m.ctx.params.web_root, fs_ec);
+  if (fs_ec) throw std::runtime_error("web root '" + m.ctx.params.web_root + "': " + fs_ec.message());
+
+  error_code ec;
+  const auto address = net::ip::make_address(m.ctx.params.host, ec);
+  if (ec) throw std::runtime_error("listen address '" + m.ctx.params.host + "': " + ec.message());
+  const tcp::endpoint endpoint(address, m.ctx.params.port);
+  try {
+    m.listener = std::make_shared<Listener>(m.ioc, endpoint, m.ctx);
+  } catch (const boost::system::system_error& e) {
+    throw std::runtime_error("cannot listen on " + m.ctx.params.host + ":" +
+                             std::to_string(m.ctx.params.port) + ": " + e.code().message());
+  }
+  const tcp::endpoint bound = m.listener->local_endpoint();
+  m.listener->run();
+
+  m.running = m.ctx.params.threads;
+  for (int i = 0; i < m.ctx.params.threads; ++i) {
+    m.threads.emplace_back([&m] {
+      m.ioc.run();
+      std::lock_guard lock(m.mutex);
+      --m.running;
+      m.done.notify_all();
+    });
+  }
+  const std::string host =
+      bound.address().is_v6() ? "[" + bound.address().to_string() + "]" : bound.address().to_string();
+  return "http://" + host + ":" + std::to_string(bound.port());
+}
+
+void HttpServer::stop() {
+  Impl& m = *impl_;
+  {
+    std::lock_guard lock(m.mutex);
+    if (m.stopped) return;
+    m.stopped = true;
+  }
+  if (!m.listener) return;
+  m.ctx.stopping = true;
+  m.listener->stop();
+  m.ctx.connections.shutdown_all();
+  {
+    std::unique_lock lock(m.mutex);
+    const bool drained =
+        m.done.wait_for(lock, seconds(m.ctx.params.shutdown_grace_s), [&] { return m.running == 0; });
+    if (!drained)
+      spdlog::warn("shutdown: cutting {} connection(s) after {} s", m.ctx.connections.size(),
+                   m.ctx.params.shutdown_grace_s);
+  }
+  m.ioc.stop();
+  for (auto& t : m.threads) t.join();
+  m.threads.clear();
+}
+
+std::size_t HttpServer::connection_count() const { return impl_->ctx.connections.size(); }
+
+}  // namespace cocarry::server

@@ -1,0 +1,99 @@
+#include "server/hub.hpp"
+
+#include <algorithm>
+#include <nlohmann/json.hpp>
+
+namespace cocarry::server {
+
+void Hub::join(const std::shared_ptr<HubClient>& client) {
+  std::lock_guard lock(mutex_);
+  clients_.emplace_back(client.get(), client);
+}
+
+void Hub::leave(const HubClient* client) {
+  std::lock_guard lock(mutex_);
+  std::erase_if(clients_, [&](const auto& c) { return c.first == client || c.second.expired(); });
+}
+
+void Hub::publish(std::string topic, std::string text) {
+  auto message = std::make_shared<const HubMessage>(HubMessage{std::move(topic), std::move(text)});
+  std::vector<std::weak_ptr<HubClient>> targets;
+  {
+    std::lock_guard lock(mutex_);
+    targets.reserve(clients_.size());
+    for (const auto& c : clients_) targets.push_back(c.second);
+  }
+  // Outside the lock: releasing the last reference to a client runs its destructor,
+  // which calls leave().
+  for (const auto& weak : targets) {
+    if (auto client = weak.lock()) client->deliver(message);
+  }
+}
+
+std::size_t Hub::client_count() const {
+  std::lock_guard lock(mutex_);
+  return static_cast<std::size_t>(
+      std::count_if(clients_.begin(), clients_.end(), [](const auto& c) { return !c.second.expired(); }));
+}
+
+bool SendQueue::push(std::shared_ptr<const std::string> text) {
+  if (waiting() >= capacity_) {
+    items_.erase(items_.begin() + (in_flight_ ? 1 : 0));
+    ++dropped_;
+  }
+  items_.push_back(std::move(text));
+  if (in_flight_) return false;
+  in_flight_ = true;
+  return true;
+}
+
+bool SendQueue::pop() {
+  if (in_flight_ && !items_.empty()) items_.pop_front();
+  in_flight_ = !items_.empty();
+  return in_flight_;
+}
+
+void SendQueue::clear_waiting() {
+  const std::size_t keep = in_flight_ ? 1 : 0;
+  items_.resize(std::min(items_.size(), keep));
+}
+
+std::optional<std::string> Subscription::apply(std::string_view text) {
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return "expected a JSON object";
+  for (const auto& [key, value] : j.items()) {
+    if (key != "subscribe" && key != "rate_hz") return "unknown key '" + key + "'";
+  }
+  if (!j.contains("subscribe")) return "expected \"subscribe\": [topics]";
+  const auto& list = j["subscribe"];
+  if (!list.is_array() ||
+      !std::all_of(list.begin(), list.end(), [](const auto& t) { return t.is_string(); })) {
+    return "\"subscribe\" must be an array of topic strings";
+  }
+  double rate = 0.0;
+  if (j.contains("rate_hz")) {
+    if (!j["rate_hz"].is_number() || j["rate_hz"].get<double>() < 0.0 ||
+        j["rate_hz"].get<double>() > 1000.0) {
+      return "\"rate_hz\" must be a number in [0, 1000], got " + j["rate_hz"].dump();
+    }
+    rate = j["rate_hz"].get<double>();
+  }
+  topics_.clear();
+  for (const auto& t : list) topics_.push_back(t.get<std::string>());
+  all_topics_ = std::find(topics_.begin(), topics_.end(), "*") != topics_.end();
+  rate_hz_ = rate;
+  last_sent_s_.clear();
+  return std::nullopt;
+}
+
+bool Subscription::accept(const std::string& topic, double now_s) {
+  if (topic == "heartbeat") return true;
+  if (!all_topics_ && std::find(topics_.begin(), topics_.end(), topic) == topics_.end()) return false;
+  if (rate_hz_ <= 0.0) return true;
+  auto it = last_sent_s_.find(topic);
+  if (it != last_sent_s_.end() && now_s - it->second < 1.0 / rate_hz_) return false;
+  last_sent_s_[topic] = now_s;
+  return true;
+}
+
+}  // namespace cocarry::server

@@ -1,0 +1,130 @@
+#include "server/serve_command.hpp"
+
+#include <signal.h>
+#include <spdlog/cfg/env.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <iostream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <thread>
+
+#include "server/api_routes.hpp"
+#include "server/carry/carry_routes.hpp"
+#include "server/carry/carry_service.hpp"
+#include "server/http_server.hpp"
+#include "server/hub.hpp"
+#include "server/router.hpp"
+
+namespace cocarry::cli {
+namespace {
+
+// Logs go to stderr so that stdout's first line is the URL. SPDLOG_LEVEL=debug shows requests.
+void setup_logging() {
+  auto logger = spdlog::stderr_color_mt("cocarry");
+  logger->set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
+  spdlog::set_default_logger(logger);
+  spdlog::set_level(spdlog::level::info);
+  spdlog::cfg::load_env_levels();
+}
+
+// Publishes the heartbeat from its own thread, as the robot loop will publish
+// telemetry: through Hub::publish, never waiting on the network.
+class Heartbeat {
+ public:
+  Heartbeat(server::Hub& hub, double rate_hz, std::chrono::steady_clock::time_point started)
+      : thread_([this, &hub, rate_hz, started] { run(hub, rate_hz, started); }) {}
+  ~Heartbeat() {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+  }
+
+ private:
+  void run(server::Hub& hub, double rate_hz, std::chrono::steady_clock::time_point started) {
+    const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(1.0 / rate_hz));
+    auto next = std::chrono::steady_clock::now();
+    std::unique_lock lock(mutex_);
+    while (!stop_) {
+      const double uptime_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      lock.unlock();
+      hub.publish("heartbeat", nlohmann::json{{"topic", "heartbeat"}, {"uptime_s", uptime_s}}.dump());
+      lock.lock();
+      next += period;
+      wake_.wait_until(lock, next, [this] { return stop_; });
+    }
+  }
+
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stop_ = false;
+  std::thread thread_;  // last: starts after the members above exist
+};
+
+}  // namespace
+
+int run_serve(const ServeOptions& options) {
+  server::ServerParams params;
+  try {
+    params = resolve_server_params(options);
+  } catch (const std::exception& e) {
+    std::cerr << "cocarry: serve: " << e.what() << '\n';
+    return 2;
+  }
+  setup_logging();
+
+  // Block the signals in every thread; the main thread takes them with sigwait.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  const auto started = std::chrono::steady_clock::now();
+  server::Hub hub;
+  server::Router router;
+  server::add_core_routes(router, hub, started);
+  // Declared before the HTTP server so that it outlives every handler that uses it.
+  std::shared_ptr<server::CarryService> carry;
+  try {
+    carry = server::install_carry_api(router, hub, params.data_dir);
+  } catch (const std::exception& e) {
+    std::cerr << "cocarry: serve: " << e.what() << '\n';
+    return 2;
+  }
+
+  server::HttpServer http(params, router, hub);
+  std::string url;
+  try {
+    url = http.start();
+  } catch (const std::exception& e) {
+    std::cerr << "cocarry: serve: " << e.what() << '\n';
+    return 2;
+  }
+  std::cout << url << std::endl;  // the first line of stdout, flushed: tests read it
+  spdlog::info(
+      "serving url={} web_root=\"{}\" data_dir=\"{}\" threads={} body_limit_bytes={} read_timeout_s={}", url,
+      params.web_root, params.data_dir, params.threads, params.body_limit_bytes, params.read_timeout_s);
+  int signal_number = 0;
+  {
+    Heartbeat heartbeat(hub, params.heartbeat_hz, started);
+    sigwait(&signals, &signal_number);
+    spdlog::info("shutdown signal={}", signal_number == SIGINT ? "SIGINT" : "SIGTERM");
+  }
+  carry->shutdown();
+  http.stop();
+  spdlog::info("stopped");
+  return 0;
+}
+
+}  // namespace cocarry::cli

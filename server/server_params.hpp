@@ -1,0 +1,44 @@
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace cocarry::server {
+
+/// Everything the HTTP/WebSocket server needs to run; validated by the command line
+/// (cli.hpp) before the server starts.
+struct ServerParams {
+  /// Address to bind: an IPv4 literal ("127.0.0.1") or an IPv6 literal without brackets ("::1").
+  std::string host = "127.0.0.1";
+  /// TCP port; 0 lets the OS choose a free one (the bound URL is reported by HttpServer::start).
+  std::uint16_t port = 8080;
+  /// Root of the static files (the dashboard); must be an existing directory.
+  std::string web_root;
+  /// Directory for persistent data (created if missing).
+  std::string data_dir = "data";
+  /// Largest accepted request body; larger bodies get 413.
+  std::size_t body_limit_bytes = 1024 * 1024;
+  /// Largest accepted request line plus header fields; larger get 431.
+  std::size_t header_limit_bytes = 16 * 1024;
+  /// A whole request (or the idle gap before the next keep-alive request) must arrive
+  /// within this time, else the connection is closed (defends against slowloris).
+  double read_timeout_s = 15.0;
+  /// A response must be taken by the client within this time, else the connection is closed.
+  double write_timeout_s = 30.0;
+  /// Threads running the network event loop.
+  int threads = 2;
+  /// Rate of the WebSocket heartbeat message.
+  double heartbeat_hz = 1.0;
+  /// Messages queued per WebSocket client (besides the one being written); when full,
+  /// the oldest queued message is dropped.
+  std::size_t ws_queue_messages = 64;
+  /// Kernel send buffer of a WebSocket connection (SO_SNDBUF); 0 keeps the OS default.
+  /// A small buffer keeps a slow client's data fresh: old messages are dropped from
+  /// the queue instead of waiting in the kernel.
+  std::size_t ws_send_buffer_bytes = 0;
+  /// On shutdown, connections still open after this time are cut.
+  double shutdown_grace_s = 1.0;
+};
+
+}  // namespace cocarry::server

@@ -1,0 +1,133 @@
+#include "server/trial_commands.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <mutex>
+#include <nlohmann/json.hpp>
+
+#include "sim/sensors/tum_writer.hpp"
+#include "sim/sensors/world_scene.hpp"
+#include "sim/trial/experiment.hpp"
+#include "sim/trial/run_trial.hpp"
+#include "sim/trial/trial_json.hpp"
+#include "sim/world/parcours.hpp"
+
+namespace cocarry::cli {
+namespace {
+
+// Loads a parcours by name or file; prints the reason and returns false on bad input.
+bool load(const std::string& name_or_path, sim::Parcours& out) {
+  try {
+    out = sim::load_parcours(name_or_path);
+    return true;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cocarry: --parcours %s: %s\n", name_or_path.c_str(), e.what());
+    return false;
+  }
+}
+
+void print_result(const sim::TrialResult& r) {
+  std::printf("parcours %s, seed %llu: %s%s%s\n", r.parcours.c_str(), static_cast<unsigned long long>(r.seed),
+              r.success ? "success" : "FAILED", r.failure.empty() ? "" : " - ", r.failure.c_str());
+  for (std::size_t i = 0; i < r.waypoint_times_s.size(); ++i)
+    std::printf("  %-12s %8.1f s\n", r.waypoint_names[i].c_str(), r.waypoint_times_s[i]);
+  std::printf("  %-12s %8.1f s\n", "goal", r.goal_time_s);
+  std::printf("  goal leg errors [m]: %.3f %.3f %.3f %.3f\n", r.goal_leg_errors_m[0], r.goal_leg_errors_m[1],
+              r.goal_leg_errors_m[2], r.goal_leg_errors_m[3]);
+  std::printf("  collisions %zu; interaction force peak %.1f N, mean %.1f N; hand-to-grasp error %.3f m\n",
+              r.collisions.size(), r.peak_force_n, r.mean_force_n, r.hand_grasp_error_m);
+  std::printf("  phases:");
+  for (const sim::PhaseInterval& p : r.phases)
+    std::printf(" %s %.1f-%.1f", p.phase.c_str(), p.start_s, p.end_s);
+  std::printf("\n  tracker: %d frames, %d lost, %d relocalizations, %.2f ms mean, %.2f ms p95\n",
+              r.tracker.frames, r.tracker.lost_frames, r.tracker.relocalizations, r.tracker.ms_mean,
+              r.tracker.ms_p95);
+  std::printf("  sim %.1f s in %.1f s wall: %.1fx real time\n", r.sim_time_s, r.wall_time_s,
+              r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0.0);
+}
+
+}  // namespace
+
+int run_trial_command(const RunOptions& options) {
+  sim::TrialConfig config;
+  if (!load(options.parcours, config.parcours)) return 2;
+  config.seed = options.seed;
+  config.render_threads = 2;
+  const sim::TrialResult result = sim::run_trial(config);
+  if (options.json)
+    std::printf("%s\n", sim::to_json(result).dump(2).c_str());
+  else
+    print_result(result);
+  return result.success ? 0 : 1;
+}
+
+int run_experiment_command(const ExperimentOptions& options) {
+  sim::ExperimentSpec spec;
+  if (!load(options.parcours, spec.trial.parcours)) return 2;
+  spec.trial.seed = options.seed;
+  spec.trials = options.trials;
+  spec.threads = options.threads;
+  const bool tty = isatty(fileno(stderr));
+  auto progress = [&](const sim::TrialResult& r, int finished, int total) {
+    if (tty) {
+      const int width = 30, filled = width * finished / total;
+      std::fprintf(stderr, "\r[%.*s%*s] %d/%d trials", filled, "##############################",
+                   width - filled, "", finished, total);
+      if (finished == total) std::fprintf(stderr, "\n");
+    } else {
+      std::fprintf(stderr, "trial %d/%d (seed %llu): %s\n", finished, total,
+                   static_cast<unsigned long long>(r.seed), r.success ? "success" : r.failure.c_str());
+    }
+  };
+  const std::vector<sim::TrialResult> results = sim::run_experiment(spec, progress);
+  const sim::ExperimentSummary summary = sim::summarize_experiment(spec.trial.parcours.name, results);
+  if (options.json) {
+    nlohmann::json out = sim::to_json(summary);
+    out["results"] = nlohmann::json::array();
+    for (const sim::TrialResult& r : results) out["results"].push_back(sim::to_json(r));
+    std::printf("%s\n", out.dump(2).c_str());
+  } else {
+    std::printf("%s", sim::format_table_one(summary).c_str());
+  }
+  return summary.successes == summary.trials ? 0 : 1;
+}
+
+namespace {
+
+class Recorder final : public sim::TrialObserver {
+ public:
+  explicit Recorder(const std::string& dir) : writer_(dir) {}
+  void on_frame(const RgbdFrame& frame, const sim::WorldGroundTruth& truth) override {
+    writer_.write(frame, truth.robot.T_world_camera, sim::T_camera_table(truth));
+  }
+  std::size_t frames() const { return writer_.frames_written(); }
+
+ private:
+  sim::TumWriter writer_;
+};
+
+}  // namespace
+
+int run_record_command(const RecordOptions& options) {
+  sim::TrialConfig config;
+  if (!load(options.parcours, config.parcours)) return 2;
+  config.seed = options.seed;
+  config.camera_width = options.width;
+  config.camera_height = options.height;
+  config.max_sim_time_s = options.max_sim_time_s;
+  config.render_threads = 2;
+  std::unique_ptr<Recorder> recorder;
+  try {
+    recorder = std::make_unique<Recorder>(options.out_dir);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cocarry: --out %s: %s\n", options.out_dir.c_str(), e.what());
+    return 2;
+  }
+  const sim::TrialResult result = sim::run_trial(config, recorder.get());
+  std::printf("wrote %zu frames (%dx%d) to %s; trial %s\n", recorder->frames(), options.width, options.height,
+              options.out_dir.c_str(), result.success ? "succeeded" : ("ended: " + result.failure).c_str());
+  return 0;
+}
+
+}  // namespace cocarry::cli

@@ -1,3 +1,0 @@
-#include "core/version.hpp"
-// Placeholder translation unit until the server sources land.
-namespace cocarry { const char* server_version() { return kVersion; } }

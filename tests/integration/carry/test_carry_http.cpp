@@ -1,0 +1,184 @@
+// Starts the real `cocarry serve --listen 127.0.0.1:0 --data <tmp>` and drives the carry
+// API over HTTP only. Trials are kept short with the request field max_sim_time_s.
+#include <gtest/gtest.h>
+
+#include <boost/beast/websocket.hpp>
+
+#include "tests/integration/carry/carry_http.hpp"
+
+namespace cocarry::carry_it {
+namespace {
+
+using nlohmann::json;
+
+class CarryHttpTest : public ::testing::Test {
+ protected:
+  void SetUp() override { server_ = std::make_unique<ServerProcess>(data_); }
+  void TearDown() override {
+    server_.reset();
+    fs::remove_all(root_);
+  }
+  const std::string& port() const { return server_->port(); }
+  void restart(int sig) {
+    server_->stop(sig);
+    server_ = std::make_unique<ServerProcess>(data_);
+  }
+  // Polls a task until its state is not `state` (or the timeout passes).
+  json wait_not(std::int64_t id, const std::string& state, double timeout_s = 50) {
+    const auto until = Clock::now() + std::chrono::duration<double>(timeout_s);
+    for (;;) {
+      const json t = request(port(), "GET", "/api/tasks/" + std::to_string(id)).json();
+      if (t.at("state") != state || Clock::now() > until) return t;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  std::int64_t submit(const json& body) {
+    const Reply r = request(port(), "POST", "/api/tasks", body.dump());
+    EXPECT_EQ(r.status, 201) << r.body;
+    EXPECT_EQ(r.location, "/api/tasks/" + std::to_string(r.json().at("id").get<std::int64_t>()));
+    return r.json().at("id");
+  }
+
+  fs::path root_ = temp_dir("http");
+  fs::path data_ = root_ / "data";
+  std::unique_ptr<ServerProcess> server_;
+};
+
+bool terminal(const json& state) { return state == "succeeded" || state == "failed" || state == "canceled"; }
+
+TEST_F(CarryHttpTest, FastCarryFinishes) {
+  const std::int64_t id =
+      submit({{"parcours", "parcours1"}, {"seed", 2}, {"pace", "fast"}, {"max_sim_time_s", 5}});
+  const json t = wait_not(id, "queued");
+  const json done = t.at("state") == "running" ? wait_not(id, "running") : t;
+  EXPECT_TRUE(terminal(done.at("state"))) << done.dump();
+  EXPECT_EQ(done.at("result").at("seed"), 2);
+  EXPECT_FALSE(done.at("finished_at").is_null());
+}
+
+TEST_F(CarryHttpTest, CancelRealtimeCarry) {
+  const std::int64_t id = submit({{"parcours", "parcours2"}, {"pace", "realtime"}, {"max_sim_time_s", 1000}});
+  ASSERT_EQ(wait_not(id, "queued").at("state"), "running");
+  const json telemetry = request(port(), "GET", "/api/telemetry").json();
+  EXPECT_EQ(telemetry.at("topic"), "telemetry");
+  const Reply cancel = request(port(), "POST", "/api/tasks/" + std::to_string(id) + "/cancel");
+  EXPECT_EQ(cancel.status, 200) << cancel.body;
+  const json done = wait_not(id, "running");
+  EXPECT_EQ(done.at("state"), "canceled");
+  EXPECT_EQ(request(port(), "POST", "/api/tasks/" + std::to_string(id) + "/cancel").status, 409);
+}
+
+TEST_F(CarryHttpTest, WebSocketStreamsLiveTelemetryAndTaskEvents) {
+  namespace beast = boost::beast;
+  boost::asio::io_context io;
+  boost::asio::ip::tcp::resolver resolver(io);
+  beast::websocket::stream<beast::tcp_stream> ws(io);
+  beast::get_lowest_layer(ws).connect(resolver.resolve("127.0.0.1", port()));
+  ws.handshake("127.0.0.1", "/ws");
+  const std::int64_t id = submit({{"parcours", "parcours1"}, {"pace", "realtime"}, {"max_sim_time_s", 1000}});
+  std::vector<double> stamps;
+  bool running_event = false;
+  const auto until = Clock::now() + std::chrono::seconds(40);
+  while (stamps.size() < 40 && Clock::now() < until) {
+    beast::get_lowest_layer(ws).expires_after(std::chrono::seconds(10));
+    beast::flat_buffer buffer;
+    ws.read(buffer);
+    const json m = json::parse(beast::buffers_to_string(buffer.data()));
+    if (m.at("topic") == "task" && m.at("id") == id && m.at("state") == "running") running_event = true;
+    if (m.at("topic") == "telemetry" && m.at("task") == id) {
+      stamps.push_back(m.at("t").get<double>());
+      EXPECT_TRUE(m.contains("base") && m.contains("wheels") && m.contains("table") && m.contains("human"));
+    }
+  }
+  EXPECT_TRUE(running_event);
+  ASSERT_EQ(stamps.size(), 40u);
+  // >= 20 Hz of robot time (realtime pace maps it to the wall clock); a slow reader may
+  // lose old messages, so allow one drop per run of messages.
+  int long_gaps = 0;
+  for (std::size_t i = 1; i < stamps.size(); ++i) long_gaps += stamps[i] - stamps[i - 1] > 0.05 + 1e-6;
+  EXPECT_LE(long_gaps, 1);
+  EXPECT_EQ(request(port(), "POST", "/api/tasks/" + std::to_string(id) + "/cancel").status, 200);
+  beast::error_code ec;
+  ws.close(beast::websocket::close_code::normal, ec);
+}
+
+TEST_F(CarryHttpTest, ThreeTrialExperiment) {
+  const Reply r = request(port(), "POST", "/api/experiments",
+                          R"({"parcours":"parcours1","trials":3,"seed":5,"max_sim_time_s":3})");
+  ASSERT_EQ(r.status, 201) << r.body;
+  const std::string target = "/api/experiments/" + std::to_string(r.json().at("id").get<int>());
+  EXPECT_EQ(r.location, target);
+  json e;
+  const auto until = Clock::now() + std::chrono::seconds(50);
+  do {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    e = request(port(), "GET", target).json();
+  } while ((e.at("state") == "queued" || e.at("state") == "running") && Clock::now() < until);
+  EXPECT_EQ(e.at("state"), "succeeded") << e.dump();
+  EXPECT_EQ(e.at("finished"), 3);
+  EXPECT_EQ(e.at("table").at("trials"), 3);
+  EXPECT_EQ(e.at("table").at("seeds"), json::array({5, 6, 7}));
+}
+
+TEST_F(CarryHttpTest, HistorySurvivesRestart) {
+  const std::int64_t id = submit({{"parcours", "parcours1"}, {"max_sim_time_s", 2}});
+  wait_not(id, "queued");
+  const json before = wait_not(id, "running");
+  restart(SIGTERM);
+  const json after = request(port(), "GET", "/api/tasks/" + std::to_string(id)).json();
+  EXPECT_EQ(after.at("state"), before.at("state"));
+  EXPECT_EQ(after.at("result"), before.at("result"));
+  EXPECT_EQ(request(port(), "GET", "/api/tasks").json().at("total"), 1);
+}
+
+TEST_F(CarryHttpTest, TaskRunningAtSigkillFailsWithAReason) {
+  const std::int64_t id = submit({{"parcours", "parcours1"}, {"pace", "realtime"}, {"max_sim_time_s", 1000}});
+  ASSERT_EQ(wait_not(id, "queued").at("state"), "running");
+  restart(SIGKILL);
+  const json t = request(port(), "GET", "/api/tasks/" + std::to_string(id)).json();
+  EXPECT_EQ(t.at("state"), "failed");
+  EXPECT_EQ(t.at("error"), "server stopped while the task was running");
+}
+
+TEST_F(CarryHttpTest, BadRequestsNameTheFieldAndChangeNothing) {
+  const std::int64_t before = request(port(), "GET", "/api/tasks").json().at("total");
+  struct Case {
+    const char* method;
+    const char* target;
+    std::string body;
+    int status;
+    const char* field;  // "" when the problem names no field
+  };
+  const Case corpus[] = {
+      {"POST", "/api/tasks", "{\"parcours\":", 400, ""},
+      {"POST", "/api/tasks", R"({"parcours":"nowhere"})", 400, "parcours"},
+      {"POST", "/api/tasks", R"({"parcours":"parcours1","seed":-4})", 400, "seed"},
+      {"POST", "/api/tasks", R"({"parcours":"parcours1","seed":1.25})", 400, "seed"},
+      {"POST", "/api/tasks", R"({"parcours":"parcours1","seed":1e30})", 400, "seed"},
+      {"POST", "/api/tasks", R"({"parcours":"parcours1","pace":"warp"})", 400, "pace"},
+      {"POST", "/api/tasks", R"({"parcours":"parcours1","human":{"speed_scale":"x"}})", 400,
+       "human.speed_scale"},
+      {"POST", "/api/tasks", R"({"parcours":{"name":"x"}})", 400, "parcours"},
+      {"POST", "/api/experiments", R"({"parcours":"parcours1","trials":1000})", 400, "trials"},
+      {"GET", "/api/tasks/77", "", 404, ""},
+      {"GET", "/api/tasks/x7", "", 404, ""},
+      {"POST", "/api/tasks/77/cancel", "", 404, ""},
+      {"GET", "/api/experiments/3", "", 404, ""},
+      {"POST", "/api/tasks", std::string(2 * 1024 * 1024, ' '), 413, ""},
+  };
+  for (const Case& c : corpus) {
+    const Reply r = request(port(), c.method, c.target, c.body);
+    EXPECT_EQ(r.status, c.status) << c.method << " " << c.target << " " << c.body.substr(0, 80) << " -> "
+                                  << r.body;
+    EXPECT_EQ(r.content_type, "application/problem+json") << c.target;
+    if (*c.field) {
+      const json p = r.json();
+      EXPECT_EQ(p.value("field", ""), c.field) << r.body;
+      EXPECT_NE(p.at("detail").get<std::string>().find(c.field), std::string::npos) << r.body;
+    }
+  }
+  EXPECT_EQ(request(port(), "GET", "/api/tasks").json().at("total"), before);
+}
+
+}  // namespace
+}  // namespace cocarry::carry_it

@@ -1,0 +1,670 @@
+// Starts the real `cocarry serve` and checks the HTTP and WebSocket contract over real
+// sockets. Raw request strings are used where a client library would normalise the
+// target (traversal attempts).
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/write.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <random>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+namespace fs = std::filesystem;
+using tcp = net::ip::tcp;
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+// COCARRY_TEST_BIN_DIR runs the tests against another build (e.g. a sanitizer build).
+const std::string kBinary =
+    std::string(std::getenv("COCARRY_TEST_BIN_DIR") ? std::getenv("COCARRY_TEST_BIN_DIR") : COCARRY_BIN_DIR) +
+    "/cocarry";
+
+// A child process with stdout on a pipe and stderr in a file. The destructor kills and
+// reaps it, and PR_SET_PDEATHSIG kills it if this test process dies first.
+class Process {
+ public:
+  Process(const std::vector<std::string>& args, const fs::path& stderr_file) {
+    int fds[2];
+    if (pipe(fds) != 0) throw std::runtime_error("pipe failed");
+    const pid_t parent = getpid();
+    pid_ = fork();
+    if (pid_ < 0) throw std::runtime_error("fork failed");
+    if (pid_ == 0) {
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (getppid() != parent) _exit(127);
+      dup2(fds[1], STDOUT_FILENO);
+      const int err = open(stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (err >= 0) dup2(err, STDERR_FILENO);
+      close(fds[0]);
+      close(fds[1]);
+      std::vector<char*> argv;
+      argv.push_back(const_cast<char*>(kBinary.c_str()));
+      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      execv(kBinary.c_str(), argv.data());
+      _exit(127);
+    }
+    close(fds[1]);
+    out_ = fds[0];
+  }
+  ~Process() {
+    if (pid_ > 0 && !reaped_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+    if (out_ >= 0) close(out_);
+  }
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+
+  // The next line of stdout, or nothing after timeout or at end of output.
+  std::optional<std::string> read_line(std::chrono::milliseconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    while (true) {
+      if (auto nl = pending_.find('\n'); nl != std::string::npos) {
+        std::string line = pending_.substr(0, nl);
+        pending_.erase(0, nl + 1);
+        return line;
+      }
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+      if (left <= 0) return std::nullopt;
+      pollfd p{out_, POLLIN, 0};
+      if (poll(&p, 1, static_cast<int>(left)) <= 0) return std::nullopt;
+      char buf[512];
+      const ssize_t n = read(out_, buf, sizeof buf);
+      if (n <= 0) return std::nullopt;
+      pending_.append(buf, static_cast<std::size_t>(n));
+    }
+  }
+
+  void signal(int sig) { kill(pid_, sig); }
+
+  // Exit code, or nothing if it does not exit in time (or dies from a signal: -signal).
+  std::optional<int> wait(std::chrono::milliseconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    while (Clock::now() < deadline) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        reaped_ = true;
+        if (WIFEXITED(status)) return WEXITSTATUS(status);
+        return -WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(5ms);
+    }
+    return std::nullopt;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int out_ = -1;
+  bool reaped_ = false;
+  std::string pending_;
+};
+
+fs::path make_temp_dir(const std::string& tag) {
+  auto dir = fs::temp_directory_path() / ("cocarry_it_" + tag + "_" + std::to_string(getpid()) + "_" +
+                                          std::to_string(std::random_device{}()));
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A running server on a free port: its web root (a copy of a tiny site) and data dir
+// live in a fresh temporary directory.
+class Server {
+ public:
+  explicit Server(std::vector<std::string> extra = {}, std::string config_json = {})
+      : dir_(make_temp_dir("srv")) {
+    fs::create_directories(dir_ / "web/sub");
+    fs::create_directories(dir_ / "outside");
+    std::ofstream(dir_ / "web/index.html") << "<!doctype html><title>t</title>";
+    std::ofstream(dir_ / "web/app.js") << "console.log(1);";
+    std::ofstream(dir_ / "web/style.css") << "body{}";
+    std::ofstream(dir_ / "web/sub/data.json") << "{\"a\":1}";
+    std::ofstream(dir_ / "outside/secret.txt") << "TOPSECRET";
+    fs::create_symlink(dir_ / "outside/secret.txt", dir_ / "web/escape.txt");
+    std::vector<std::string> args = {"serve",
+                                     "--listen",
+                                     "127.0.0.1:0",
+                                     "--data",
+                                     (dir_ / "data").string(),
+                                     "--web",
+                                     (dir_ / "web").string()};
+    if (!config_json.empty()) {
+      std::ofstream(dir_ / "config.json") << config_json;
+      args.push_back("--config");
+      args.push_back((dir_ / "config.json").string());
+    }
+    args.insert(args.end(), extra.begin(), extra.end());
+    process_ = std::make_unique<Process>(args, dir_ / "stderr.txt");
+    const auto line = process_->read_line(10s);
+    if (!line || !line->starts_with("http://127.0.0.1:")) {
+      throw std::runtime_error("server did not print its URL; stderr:\n" + slurp(dir_ / "stderr.txt"));
+    }
+    url_ = *line;
+    port_ = static_cast<unsigned short>(std::stoi(url_.substr(url_.rfind(':') + 1)));
+  }
+  ~Server() {
+    process_.reset();
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  unsigned short port() const { return port_; }
+  const std::string& url() const { return url_; }
+  Process& process() { return *process_; }
+  std::string log() const { return slurp(dir_ / "stderr.txt"); }
+  const fs::path& dir() const { return dir_; }
+
+ private:
+  fs::path dir_;
+  std::unique_ptr<Process> process_;
+  std::string url_;
+  unsigned short port_ = 0;
+};
+
+struct Reply {
+  beast::error_code ec;
+  http::response<http::string_body> res;
+  int status() const { return static_cast<int>(res.result_int()); }
+  std::string type() const { return std::string(res[http::field::content_type]); }
+  nlohmann::json json() const { return nlohmann::json::parse(res.body(), nullptr, false); }
+};
+
+// Sends raw bytes, reads one HTTP response (all within timeout).
+Reply exchange(unsigned short port, const std::string& raw, std::chrono::milliseconds timeout = 5s) {
+  net::io_context ioc;
+  beast::tcp_stream stream(ioc);
+  beast::flat_buffer buffer;
+  Reply reply;
+  http::response_parser<http::string_body> parser;
+  parser.body_limit(16 * 1024 * 1024);
+  parser.skip(raw.starts_with("HEAD "));  // a HEAD response has no body despite its Content-Length
+  stream.expires_after(timeout);
+  stream.async_connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port), [&](beast::error_code ec) {
+    if (ec) {
+      reply.ec = ec;
+      return;
+    }
+    net::async_write(stream, net::buffer(raw), [&](beast::error_code wec, std::size_t) {
+      if (wec) {
+        reply.ec = wec;
+        return;
+      }
+      http::async_read(stream, buffer, parser, [&](beast::error_code rec, std::size_t) { reply.ec = rec; });
+    });
+  });
+  ioc.run();
+  if (!reply.ec) reply.res = parser.release();
+  return reply;
+}
+
+std::string get_request(const std::string& target, const std::string& extra_headers = {}) {
+  return "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n" + extra_headers + "\r\n";
+}
+
+std::string body_request(const std::string& method, const std::string& target, const std::string& type,
+                         const std::string& body) {
+  return method + " " + target +
+         " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\nContent-Type: " + type +
+         "\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
+}
+
+void expect_problem(const Reply& r, int status) {
+  ASSERT_FALSE(r.ec) << r.ec.message();
+  EXPECT_EQ(r.status(), status) << r.res.body();
+  EXPECT_EQ(r.type(), "application/problem+json");
+  const auto j = r.json();
+  ASSERT_TRUE(j.is_object()) << r.res.body();
+  EXPECT_EQ(j.value("status", 0), status);
+  EXPECT_TRUE(j.contains("type") && j["type"].is_string());
+  EXPECT_TRUE(j.contains("title") && j["title"].is_string());
+  EXPECT_TRUE(j.contains("detail") && j["detail"].is_string());
+}
+
+// A synchronous WebSocket client with timed reads.
+class WsClient {
+ public:
+  explicit WsClient(unsigned short port, int receive_buffer_bytes = 0) : ws_(ioc_) {
+    auto& socket = beast::get_lowest_layer(ws_).socket();
+    socket.open(tcp::v4());
+    if (receive_buffer_bytes > 0)
+      socket.set_option(net::socket_base::receive_buffer_size(receive_buffer_bytes));
+    socket.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+    ws_.handshake("127.0.0.1:" + std::to_string(port), "/ws");
+  }
+  // The next text message, or nothing on timeout; error() tells why a read ended.
+  std::optional<std::string> read(std::chrono::milliseconds timeout) {
+    beast::flat_buffer buffer;
+    std::optional<beast::error_code> done;
+    ws_.async_read(buffer, [&](beast::error_code ec, std::size_t) { done = ec; });
+    ioc_.restart();
+    ioc_.run_for(timeout);
+    if (!done) {
+      beast::get_lowest_layer(ws_).socket().cancel();
+      ioc_.restart();
+      ioc_.run_for(1s);
+      error_ = net::error::timed_out;
+      return std::nullopt;
+    }
+    error_ = *done;
+    if (*done) return std::nullopt;
+    return beast::buffers_to_string(buffer.data());
+  }
+  std::optional<nlohmann::json> read_topic(const std::string& topic, std::chrono::milliseconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    while (Clock::now() < deadline) {
+      auto text = read(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()));
+      if (!text) return std::nullopt;
+      auto j = nlohmann::json::parse(*text, nullptr, false);
+      if (j.is_object() && j.value("topic", "") == topic) return j;
+    }
+    return std::nullopt;
+  }
+  void send(const std::string& text) { ws_.write(net::buffer(text)); }
+  beast::error_code error() const { return error_; }
+
+ private:
+  net::io_context ioc_;
+  websocket::stream<beast::tcp_stream> ws_;
+  beast::error_code error_;
+};
+
+// One server for the read-only checks; 1 s read timeout keeps the slowloris check short.
+class ServeTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    try {
+      server_ = new Server({"--read-timeout", "1"});
+    } catch (const std::exception& e) {
+      start_error_ = e.what();
+    }
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    server_ = nullptr;
+  }
+  void SetUp() override {
+    if (server_ == nullptr) FAIL() << "server did not start: " << start_error_;
+  }
+  void TearDown() override {
+    if (HasFailure() && server_ != nullptr) std::cerr << "server log:\n" << server_->log();
+  }
+  static unsigned short port() { return server_->port(); }
+  static Server* server_;
+  static std::string start_error_;
+};
+Server* ServeTest::server_ = nullptr;
+std::string ServeTest::start_error_;
+
+TEST_F(ServeTest, Health) {
+  const Reply r = exchange(port(), get_request("/api/health"));
+  ASSERT_FALSE(r.ec) << r.ec.message();
+  EXPECT_EQ(r.status(), 200);
+  EXPECT_EQ(r.type(), "application/json");
+  const auto j = r.json();
+  EXPECT_EQ(j.value("status", ""), "ok");
+  EXPECT_TRUE(j.contains("version") && j["version"].is_string() && !j["version"].get<std::string>().empty());
+  ASSERT_TRUE(j.contains("uptime_s") && j["uptime_s"].is_number());
+  EXPECT_GE(j["uptime_s"].get<double>(), 0.0);
+  const Reply v = exchange(port(), get_request("/api/version"));
+  EXPECT_EQ(v.status(), 200);
+  EXPECT_EQ(v.json().value("version", "?"), j["version"]);
+}
+
+TEST_F(ServeTest, StaticFilesWithMimeTypes) {
+  const std::pair<const char*, const char*> table[] = {
+      {"/", "text/html; charset=utf-8"},
+      {"/index.html", "text/html; charset=utf-8"},
+      {"/app.js", "text/javascript; charset=utf-8"},
+      {"/style.css", "text/css; charset=utf-8"},
+      {"/sub/data.json?x=1", "application/json"},
+  };
+  for (const auto& [target, type] : table) {
+    SCOPED_TRACE(target);
+    const Reply r = exchange(port(), get_request(target));
+    ASSERT_FALSE(r.ec) << r.ec.message();
+    EXPECT_EQ(r.status(), 200);
+    EXPECT_EQ(r.type(), type);
+    EXPECT_FALSE(r.res.body().empty());
+  }
+  EXPECT_EQ(exchange(port(), get_request("/app.js")).res.body(), "console.log(1);");
+  const Reply head = exchange(port(), "HEAD /app.js HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  ASSERT_FALSE(head.ec) << head.ec.message();
+  EXPECT_EQ(head.status(), 200);
+  EXPECT_TRUE(head.res.body().empty());
+  EXPECT_EQ(head.res[http::field::content_length], "15");
+}
+
+TEST_F(ServeTest, TraversalAttemptsNeverReadOutsideTheRoot) {
+  const char* targets[] = {
+      "/../outside/secret.txt",
+      "/..%2foutside%2fsecret.txt",
+      "/%2e%2e/outside/secret.txt",
+      "/%2E%2E%2Foutside/secret.txt",
+      "/..\\outside\\secret.txt",
+      "/%5c..%5coutside%5csecret.txt",
+      "/index.html%00.js",
+      "/%252e%252e/outside/secret.txt",
+      "/sub/../../outside/secret.txt",
+      "//etc/passwd",
+      "/escape.txt",
+      "/../../../../etc/passwd",
+      "/%2e%2e/%2e%2e/%2e%2e/etc/passwd",
+      "/.%2e/outside/secret.txt",
+  };
+  for (const char* target : targets) {
+    SCOPED_TRACE(target);
+    const Reply r = exchange(port(), get_request(target));
+    if (r.ec) {
+      // Beast itself may refuse a target (e.g. a raw backslash is legal, NUL is not sent here).
+      ADD_FAILURE() << "no HTTP response: " << r.ec.message();
+      continue;
+    }
+    EXPECT_TRUE(r.status() == 400 || r.status() == 404) << r.status();
+    EXPECT_EQ(r.type(), "application/problem+json");
+    EXPECT_EQ(r.res.body().find("TOPSECRET"), std::string::npos);
+    EXPECT_EQ(r.res.body().find("root:"), std::string::npos);
+  }
+}
+
+TEST_F(ServeTest, ApiErrorsAreProblemJson) {
+  expect_problem(exchange(port(), get_request("/api/no/such/route")), 404);
+  expect_problem(exchange(port(), get_request("/no-such-file.html")), 404);
+
+  const Reply not_allowed = exchange(port(), body_request("POST", "/api/health", "application/json", "{}"));
+  expect_problem(not_allowed, 405);
+  EXPECT_EQ(not_allowed.res[http::field::allow], "GET");
+  const Reply static_post = exchange(port(), body_request("DELETE", "/index.html", "application/json", "{}"));
+  expect_problem(static_post, 405);
+  EXPECT_EQ(static_post.res[http::field::allow], "GET, HEAD");
+
+  expect_problem(exchange(port(), body_request("POST", "/api/echo", "application/json", "{\"a\":")), 400);
+  expect_problem(exchange(port(), body_request("POST", "/api/echo", "text/plain", "{}")), 415);
+  const Reply echo =
+      exchange(port(), body_request("POST", "/api/echo", "application/json", R"({"a":[1,2]})"));
+  EXPECT_EQ(echo.status(), 200);
+  EXPECT_EQ(echo.json(), nlohmann::json::parse(R"({"a":[1,2]})"));
+
+  expect_problem(exchange(port(), get_request("/ws")), 426);
+}
+
+TEST_F(ServeTest, BodyOverTheLimitIs413) {
+  // The declared length alone exceeds the 1 MiB default; part of the body follows.
+  const std::string head =
+      "POST /api/echo HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: " +
+      std::to_string(2 * 1024 * 1024) + "\r\n\r\n";
+  expect_problem(exchange(port(), head + std::string(200 * 1024, ' ')), 413);
+  // A chunked body that grows past the limit.
+  std::string chunked =
+      "POST /api/echo HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+      "Transfer-Encoding: chunked\r\n\r\n";
+  const std::string chunk(64 * 1024, ' ');
+  for (int i = 0; i < 20; ++i) chunked += "10000\r\n" + chunk + "\r\n";
+  chunked += "0\r\n\r\n";
+  expect_problem(exchange(port(), chunked), 413);
+}
+
+TEST_F(ServeTest, ExpectContinueGetsAnInterimResponseThenTheResult) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(port());
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  auto receive = [fd](std::string_view until) {
+    std::string got;
+    const auto deadline = Clock::now() + 2s;
+    while (got.find(until) == std::string::npos && Clock::now() < deadline) {
+      pollfd p{fd, POLLIN, 0};
+      if (poll(&p, 1, 100) <= 0) continue;
+      char buf[4096];
+      const ssize_t n = recv(fd, buf, sizeof buf, 0);
+      if (n <= 0) break;
+      got.append(buf, static_cast<std::size_t>(n));
+    }
+    return got;
+  };
+  const std::string body = R"({"big":")" + std::string(10000, 'x') + R"("})";
+  const std::string head =
+      "POST /api/echo HTTP/1.1\r\nHost: x\r\nConnection: close\r\nExpect: 100-continue\r\n"
+      "Content-Type: application/json\r\nContent-Length: " +
+      std::to_string(body.size()) + "\r\n\r\n";
+  ASSERT_EQ(send(fd, head.data(), head.size(), MSG_NOSIGNAL), static_cast<ssize_t>(head.size()));
+  const std::string interim = receive("\r\n\r\n");
+  EXPECT_TRUE(interim.starts_with("HTTP/1.1 100 Continue\r\n")) << interim;
+  ASSERT_EQ(send(fd, body.data(), body.size(), MSG_NOSIGNAL), static_cast<ssize_t>(body.size()));
+  const std::string final_response = receive(R"("})");
+  close(fd);
+  EXPECT_TRUE(final_response.starts_with("HTTP/1.1 200 OK\r\n")) << final_response.substr(0, 200);
+  EXPECT_NE(final_response.find(body), std::string::npos);
+
+  // Too large: 413 at once, no invitation to send the body.
+  const std::string too_big =
+      "POST /api/echo HTTP/1.1\r\nHost: x\r\nExpect: 100-continue\r\n"
+      "Content-Type: application/json\r\nContent-Length: 5000000\r\n\r\n";
+  expect_problem(exchange(port(), too_big), 413);
+}
+
+TEST_F(ServeTest, HeaderOverTheLimitIs431) {
+  expect_problem(
+      exchange(port(), get_request("/api/health", "X-Big: " + std::string(64 * 1024, 'a') + "\r\n")), 431);
+}
+
+TEST_F(ServeTest, KeepAliveServesSeveralRequestsOnOneConnection) {
+  net::io_context ioc;
+  beast::tcp_stream stream(ioc);
+  stream.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port()));
+  beast::flat_buffer buffer;
+  for (int i = 0; i < 3; ++i) {
+    http::request<http::empty_body> req{http::verb::get, "/api/health", 11};
+    req.set(http::field::host, "127.0.0.1");
+    http::write(stream, req);
+    http::response<http::string_body> res;
+    http::read(stream, buffer, res);
+    EXPECT_EQ(res.result_int(), 200u);
+    EXPECT_TRUE(res.keep_alive());
+  }
+}
+
+TEST_F(ServeTest, OpenApiDocumentsRoutesThatAnswer) {
+  const Reply r = exchange(port(), get_request("/api/openapi.json"));
+  ASSERT_EQ(r.status(), 200);
+  const auto doc = r.json();
+  ASSERT_TRUE(doc.contains("paths"));
+  EXPECT_EQ(doc.value("openapi", "").substr(0, 2), "3.");
+  int operations = 0;
+  for (const auto& [pattern, ops] : doc["paths"].items()) {
+    for (const auto& [method, op] : ops.items()) {
+      ++operations;
+      // "/api/tasks/{id}" -> "/api/tasks/x"
+      std::string target;
+      bool in_param = false;
+      for (char c : pattern) {
+        if (c == '{') {
+          in_param = true;
+          target += 'x';
+        } else if (c == '}') {
+          in_param = false;
+        } else if (!in_param) {
+          target += c;
+        }
+      }
+      std::string upper = method;
+      for (auto& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+      SCOPED_TRACE(upper + " " + target);
+      EXPECT_TRUE(op.contains("summary") && !op["summary"].get<std::string>().empty());
+      EXPECT_TRUE(op.contains("responses") && !op["responses"].empty());
+      const Reply answer =
+          exchange(port(), upper == "GET" ? get_request(target)
+                                          : body_request(upper, target, "application/json", "{}"));
+      ASSERT_FALSE(answer.ec) << answer.ec.message();
+      EXPECT_NE(answer.status(), 405);
+      // A route may answer 404 for a missing resource, never "no such route".
+      if (answer.status() == 404) {
+        EXPECT_NE(answer.json().value("type", ""), "/problems/no-route");
+      }
+    }
+  }
+  EXPECT_GE(operations, 3);  // health, version, openapi.json at least
+}
+
+TEST_F(ServeTest, WebSocketHeartbeatAtOneHertz) {
+  WsClient client(port());
+  const auto first = client.read_topic("heartbeat", 3s);
+  ASSERT_TRUE(first) << client.error().message();
+  const auto second = client.read_topic("heartbeat", 3s);
+  ASSERT_TRUE(second) << client.error().message();
+  const double dt = (*second)["uptime_s"].get<double>() - (*first)["uptime_s"].get<double>();
+  EXPECT_NEAR(dt, 1.0, 0.25);
+}
+
+TEST_F(ServeTest, WebSocketSubscribeIsAcknowledged) {
+  WsClient client(port());
+  client.send(R"({"subscribe":["telemetry"],"rate_hz":20})");
+  const auto ack = client.read_topic("subscribed", 3s);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ((*ack)["topics"], nlohmann::json::array({"telemetry"}));
+  EXPECT_DOUBLE_EQ((*ack)["rate_hz"].get<double>(), 20.0);
+  client.send("not json");
+  EXPECT_TRUE(client.read_topic("error", 3s));
+  EXPECT_TRUE(client.read_topic("heartbeat", 3s));  // still delivered after subscribing
+}
+
+TEST_F(ServeTest, SlowlorisIsDisconnectedAfterTheReadTimeout) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(port());
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  const auto start = Clock::now();
+  const std::string drip = "GET / HTTP/1.1\r\nHost: x\r\nX-Slow: aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa";
+  bool closed = false;
+  for (std::size_t i = 0; Clock::now() - start < 5s && !closed; ++i) {
+    if (i < drip.size()) (void)!send(fd, &drip[i], 1, MSG_NOSIGNAL);
+    pollfd p{fd, POLLIN, 0};
+    if (poll(&p, 1, 100) > 0) {
+      char buf[256];
+      closed = recv(fd, buf, sizeof buf, 0) <= 0;
+    }
+  }
+  const double elapsed_s = std::chrono::duration<double>(Clock::now() - start).count();
+  close(fd);
+  EXPECT_TRUE(closed);
+  EXPECT_GT(elapsed_s, 0.8);  // the timeout is 1 s: not cut early
+  EXPECT_LT(elapsed_s, 2.5);
+}
+
+TEST(Serve, SlowWebSocketClientDoesNotStopOthers) {
+  // Fast heartbeats, a small per-client queue and send buffer: the client that never
+  // reads fills its socket within a second, and its queue must start dropping.
+  Server server({"--heartbeat-hz", "200"},
+                R"({"server": {"ws_queue_messages": 8, "ws_send_buffer_bytes": 4096}})");
+  WsClient slow(server.port(), 4096);
+  std::this_thread::sleep_for(1500ms);
+  WsClient fast(server.port());
+  int received = 0;
+  const auto start = Clock::now();
+  while (Clock::now() - start < 1s) {
+    if (!fast.read(500ms)) break;
+    ++received;
+  }
+  // A client stuck behind the slow one would get almost none.
+  EXPECT_GE(received, 100) << "expected about 200 heartbeats in 1 s";
+  const auto health = exchange(server.port(), get_request("/api/health")).json();
+  EXPECT_EQ(health.value("ws_clients", 0), 2);
+  EXPECT_GT(health.value("ws_dropped_messages", 0), 0)
+      << "the slow client's queue never filled: test is not testing";
+  // Shutdown cannot wait for the stuck write forever: it cuts after the grace period.
+  const auto stop_start = Clock::now();
+  server.process().signal(SIGTERM);
+  EXPECT_EQ(server.process().wait(2s), 0);
+  EXPECT_LT(std::chrono::duration<double>(Clock::now() - stop_start).count(), 2.0);
+  if (::testing::Test::HasFailure()) std::cerr << server.log();
+}
+
+TEST(Serve, SigtermClosesWebSocketsAndExitsZeroWithinTwoSeconds) {
+  for (int sig : {SIGTERM, SIGINT}) {
+    SCOPED_TRACE(sig == SIGTERM ? "SIGTERM" : "SIGINT");
+    Server server;
+    WsClient client(server.port());
+    ASSERT_TRUE(client.read_topic("heartbeat", 3s));
+    const auto start = Clock::now();
+    server.process().signal(sig);
+    // The client sees a close frame, not a reset.
+    EXPECT_FALSE(client.read(2s));
+    EXPECT_EQ(client.error(), websocket::error::closed) << client.error().message();
+    const auto code = server.process().wait(2s);
+    const double elapsed_s = std::chrono::duration<double>(Clock::now() - start).count();
+    ASSERT_TRUE(code.has_value()) << "did not exit within 2 s";
+    EXPECT_EQ(*code, 0);
+    EXPECT_LT(elapsed_s, 2.0);
+    EXPECT_NE(server.log().find("stopped"), std::string::npos);
+  }
+}
+
+TEST(Serve, BadCommandLinesExitTwoWithOneLine) {
+  const auto dir = make_temp_dir("cli");
+  const std::vector<std::vector<std::string>> cases = {
+      {"serve", "--bogus"},
+      {"frobnicate"},
+      {"serve", "--listen", "127.0.0.1:99999"},
+      {"serve", "--threads"},
+      {},
+      {"serve", "--web", (dir / "missing").string()},
+      {"serve", "--listen", "8.8.8.8:0", "--data", (dir / "d").string()},
+  };
+  for (const auto& args : cases) {
+    std::string joined;
+    for (const auto& a : args) joined += a + " ";
+    SCOPED_TRACE(joined);
+    Process p(args, dir / "err.txt");
+    EXPECT_FALSE(p.read_line(3s).has_value());  // nothing on stdout
+    EXPECT_EQ(p.wait(3s), 2);
+    const std::string err = slurp(dir / "err.txt");
+    EXPECT_TRUE(err.starts_with("cocarry: ")) << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  }
+  Process help({"serve", "--help"}, dir / "err.txt");
+  const auto line = help.read_line(3s);
+  ASSERT_TRUE(line);
+  EXPECT_NE(line->find("usage: cocarry serve"), std::string::npos);
+  EXPECT_EQ(help.wait(3s), 0);
+  fs::remove_all(dir);
+}
+
+}  // namespace

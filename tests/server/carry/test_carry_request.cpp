@@ -1,0 +1,155 @@
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "server/carry/carry_request.hpp"
+#include "sim/trial/run_trial.hpp"
+#include "sim/world/parcours.hpp"
+
+namespace cocarry::server {
+namespace {
+
+using nlohmann::json;
+
+std::optional<std::string> builtins(const std::string& name) {
+  for (const std::string& b : sim::builtin_parcours_names())
+    if (b == name) return std::string(sim::builtin_parcours_json(name));
+  return std::nullopt;
+}
+
+// The field a bad body is refused for ("" when accepted).
+std::string refused_field(const json& body) {
+  try {
+    validate_carry_request(body, builtins);
+    return "";
+  } catch (const FieldError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(e.field() + ": ", 0), 0u) << e.what();
+    return e.field();
+  }
+}
+
+TEST(CarryRequest, DefaultsAreFilledIn) {
+  const json v = validate_carry_request({{"parcours", "parcours1"}}, builtins);
+  EXPECT_EQ(v.at("type"), "carry");
+  EXPECT_EQ(v.at("seed"), 1);
+  EXPECT_EQ(v.at("pace"), "fast");
+  EXPECT_EQ(v.at("human"), json::object());
+  EXPECT_DOUBLE_EQ(v.at("max_sim_time_s").get<double>(), kDefaultSimTimeS);
+}
+
+TEST(CarryRequest, BadBodiesNameTheField) {
+  const json good = {{"type", "carry"}, {"parcours", "parcours2"}, {"seed", 7}, {"pace", "realtime"}};
+  EXPECT_EQ(refused_field(good), "");
+  struct Case {
+    const char* field;
+    json patch;
+  };
+  const Case cases[] = {
+      {"type", {{"type", "dance"}}},
+      {"parcours", {{"parcours", "nowhere"}}},
+      {"parcours", {{"parcours", 3}}},
+      {"seed", {{"seed", -1}}},
+      {"seed", {{"seed", 1.5}}},
+      {"seed", {{"seed", "1"}}},
+      {"seed", {{"seed", 4294967296ll}}},
+      {"seed", {{"seed", 18446744073709551615ull}}},
+      {"pace", {{"pace", "slow"}}},
+      {"pace", {{"pace", 1}}},
+      {"human", {{"human", 5}}},
+      {"human.speed_scale", {{"human", {{"speed_scale", "fast"}}}}},
+      {"human.speed_scale", {{"human", {{"speed_scale", -1}}}}},
+      {"human.wings", {{"human", {{"wings", 2}}}}},
+      {"human.drag_too_hard", {{"human", {{"drag_too_hard", 1}}}}},
+      {"human", {{"human", {{"stop_force_n", 10}, {"comfort_force_n", 20}}}}},
+      {"max_sim_time_s", {{"max_sim_time_s", 0.5}}},
+      {"max_sim_time_s", {{"max_sim_time_s", 1001}}},
+      {"colour", {{"colour", "red"}}},
+  };
+  for (const Case& c : cases) {
+    json body = good;
+    body.merge_patch(c.patch);
+    EXPECT_EQ(refused_field(body), c.field) << body.dump();
+  }
+  json missing = good;
+  missing.erase("parcours");
+  EXPECT_EQ(refused_field(missing), "parcours");
+  EXPECT_EQ(refused_field(json::array()), "body");
+}
+
+TEST(CarryRequest, InlineParcoursErrorsNameTheInnerField) {
+  json parcours = json::parse(sim::builtin_parcours_json("parcours1"));
+  parcours["obstacles"][0]["radius"] = -1;
+  try {
+    validate_carry_request({{"parcours", parcours}}, builtins);
+    FAIL() << "accepted a negative obstacle radius";
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.field(), "parcours");
+    EXPECT_NE(std::string(e.what()).find("radius"), std::string::npos) << e.what();
+  }
+}
+
+TEST(CarryRequest, TrialConfigCarriesTheRequest) {
+  const json v = validate_carry_request({{"parcours", "parcours2"},
+                                         {"seed", 42},
+                                         {"pace", "realtime"},
+                                         {"human", {{"speed_scale", 0.8}, {"drag_too_hard", true}}},
+                                         {"max_sim_time_s", 12.5}},
+                                        builtins);
+  const sim::TrialConfig c = trial_config(v, builtins);
+  EXPECT_EQ(c.parcours.name, "parcours2");
+  EXPECT_EQ(c.seed, 42u);
+  EXPECT_DOUBLE_EQ(c.pace, 1.0);
+  EXPECT_DOUBLE_EQ(c.world.human.speed_scale, 0.8);
+  EXPECT_TRUE(c.world.human.drag_too_hard);
+  EXPECT_DOUBLE_EQ(c.max_sim_time_s, 12.5);
+}
+
+TEST(ExperimentRequest, RangesAndTrialSeeds) {
+  auto field = [](const json& body) -> std::string {
+    try {
+      validate_experiment_request(body, builtins);
+      return "";
+    } catch (const FieldError& e) {
+      return e.field();
+    }
+  };
+  EXPECT_EQ(field({{"parcours", "parcours1"}, {"trials", 0}}), "trials");
+  EXPECT_EQ(field({{"parcours", "parcours1"}, {"trials", 101}}), "trials");
+  EXPECT_EQ(field({{"parcours", "parcours1"}, {"trials", 2.5}}), "trials");
+  EXPECT_EQ(field({{"parcours", "parcours1"}, {"pace", "fast"}}), "pace");  // experiments are always fast
+  EXPECT_EQ(field({{"parcours", "parcours1"}, {"trials", 3}, {"seed", 4294967294ll}}), "seed");
+  const json v =
+      validate_experiment_request({{"parcours", "parcours1"}, {"trials", 3}, {"seed", 10}}, builtins);
+  const json third = experiment_trial_request(v, 2);
+  EXPECT_EQ(third.at("seed"), 12);
+  EXPECT_EQ(third.at("pace"), "fast");
+  EXPECT_EQ(refused_field(third), "");
+}
+
+TEST(ParcoursUpload, NameAndContentAreValidated) {
+  json p = json::parse(sim::builtin_parcours_json("parcours1"));
+  p.erase("name");
+  const std::string text = validate_parcours_upload("my_hall-2", p);
+  EXPECT_EQ(json::parse(text).at("name"), "my_hall-2");
+  auto field = [&](const std::string& name, const json& body) -> std::string {
+    try {
+      validate_parcours_upload(name, body);
+      return "";
+    } catch (const FieldError& e) {
+      return e.field();
+    }
+  };
+  EXPECT_EQ(field("bad name", p), "name");
+  EXPECT_EQ(field("", p), "name");
+  EXPECT_EQ(field(std::string(65, 'a'), p), "name");
+  json other = p;
+  other["name"] = "other";
+  EXPECT_EQ(field("mine", other), "parcours.name");
+  json broken = p;
+  broken["route"] = "north";
+  EXPECT_EQ(field("mine", broken), "parcours");
+  EXPECT_EQ(field("mine", json::array()), "parcours");
+}
+
+}  // namespace
+}  // namespace cocarry::server

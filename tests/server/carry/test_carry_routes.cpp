@@ -1,0 +1,230 @@
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <set>
+#include <thread>
+
+#include "server/api_routes.hpp"
+#include "server/carry/carry_routes.hpp"
+#include "server/carry/carry_service.hpp"
+#include "server/hub.hpp"
+#include "server/router.hpp"
+#include "sim/world/parcours.hpp"
+#include "tests/server/carry/carry_test_util.hpp"
+
+namespace cocarry::server {
+namespace {
+
+using nlohmann::json;
+
+class CarryRoutesTest : public ::testing::Test {
+ protected:
+  CarryRoutesTest() {
+    CarryServiceParams p;
+    p.data_dir = dir_;
+    p.fast_workers = 1;
+    p.warm_up_model = false;  // keeps these tests quick; the model is covered elsewhere
+    service_ = std::make_unique<CarryService>(p, PublishFn{});
+    add_core_routes(router_, hub_, std::chrono::steady_clock::now());
+    add_carry_routes(router_, *service_);
+  }
+  ~CarryRoutesTest() override {
+    service_.reset();
+    std::filesystem::remove_all(dir_);
+  }
+
+  ApiResponse call(std::string_view method, std::string_view target, const std::string& body = "",
+                   std::string_view content_type = "application/json") {
+    return router_.dispatch({method, target, body.empty() ? std::string_view{} : content_type, body});
+  }
+  json call_json(std::string_view method, std::string_view target, const std::string& body = "") {
+    return json::parse(call(method, target, body).body);
+  }
+  std::int64_t task_count() { return call_json("GET", "/api/tasks").at("total").get<std::int64_t>(); }
+
+  std::filesystem::path dir_ = testing::fresh_dir("routes");
+  Hub hub_;
+  Router router_;
+  std::unique_ptr<CarryService> service_;
+};
+
+const char* kShortCarry = R"({"parcours":"parcours1","seed":3,"max_sim_time_s":1})";
+
+TEST_F(CarryRoutesTest, SubmitPollAndList) {
+  const ApiResponse created = call("POST", "/api/tasks", kShortCarry);
+  ASSERT_EQ(created.status, 201) << created.body;
+  const json task = json::parse(created.body);
+  const std::int64_t id = task.at("id");
+  bool location = false;
+  for (const auto& [k, v] : created.headers)
+    location = location || (k == "Location" && v == "/api/tasks/" + std::to_string(id));
+  EXPECT_TRUE(location);
+  for (const char* key :
+       {"id", "state", "phase", "created_at", "started_at", "finished_at", "progress", "result", "error"})
+    EXPECT_TRUE(task.contains(key)) << key;
+  EXPECT_EQ(task.at("state"), "queued");
+  EXPECT_EQ(task.at("request").at("pace"), "fast");
+
+  ASSERT_TRUE(service_->wait_idle(60));
+  const json done = call_json("GET", "/api/tasks/" + std::to_string(id));
+  EXPECT_NE(done.at("state"), "queued");
+  EXPECT_NE(done.at("state"), "running");
+  EXPECT_TRUE(done.at("result").is_object());
+  EXPECT_EQ(done.at("result").at("seed"), 3);
+
+  // A second one, then list newest first, filter and page.
+  ASSERT_EQ(call("POST", "/api/tasks", kShortCarry).status, 201);
+  ASSERT_TRUE(service_->wait_idle(60));
+  const json list = call_json("GET", "/api/tasks");
+  ASSERT_EQ(list.at("tasks").size(), 2u);
+  EXPECT_GT(list["tasks"][0]["id"].get<int>(), list["tasks"][1]["id"].get<int>());
+  const json page = call_json("GET", "/api/tasks?limit=1&offset=1");
+  ASSERT_EQ(page.at("tasks").size(), 1u);
+  EXPECT_EQ(page["tasks"][0]["id"], id);
+  EXPECT_EQ(call_json("GET", "/api/tasks?state=queued").at("tasks").size(), 0u);
+  EXPECT_EQ(call_json("GET", "/api/tasks?state=" + done.at("state").get<std::string>()).at("total"), 2);
+
+  const ApiResponse again = call("POST", "/api/tasks/" + std::to_string(id) + "/cancel");
+  EXPECT_EQ(again.status, 409) << again.body;
+  EXPECT_EQ(again.content_type, "application/problem+json");
+}
+
+TEST_F(CarryRoutesTest, CancelQueuedTask) {
+  // The single worker is busy with the first; the second waits in the queue.
+  ASSERT_EQ(call("POST", "/api/tasks", R"({"parcours":"parcours1","max_sim_time_s":30})").status, 201);
+  const json queued = call_json("POST", "/api/tasks", R"({"parcours":"parcours1","max_sim_time_s":30})");
+  const ApiResponse r = call("POST", "/api/tasks/" + std::to_string(queued.at("id").get<int>()) + "/cancel");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(json::parse(r.body).at("state"), "canceled");
+  const json first = call_json("GET", "/api/tasks?limit=1&offset=1").at("tasks").at(0);
+  call("POST", "/api/tasks/" + std::to_string(first.at("id").get<int>()) + "/cancel");
+  ASSERT_TRUE(service_->wait_idle(60));
+  EXPECT_EQ(call_json("GET", "/api/tasks/" + std::to_string(first.at("id").get<int>())).at("state"),
+            "canceled");
+}
+
+TEST_F(CarryRoutesTest, BadRequestsNameTheFieldAndChangeNothing) {
+  json parcours = json::parse(sim::builtin_parcours_json("parcours1"));
+  parcours["obstacles"][0]["radius"] = -1;
+  struct Case {
+    std::string method, target, body, field;
+    int status;
+  };
+  const std::vector<Case> corpus = {
+      {"POST", "/api/tasks", R"({"parcours":"nowhere"})", "parcours", 400},
+      {"POST", "/api/tasks", json{{"parcours", parcours}}.dump(), "parcours", 400},
+      {"POST", "/api/tasks", R"({"parcours":"parcours1","seed":-1})", "seed", 400},
+      {"POST", "/api/tasks", R"({"parcours":"parcours1","seed":2.5})", "seed", 400},
+      {"POST", "/api/tasks", R"({"parcours":"parcours1","seed":99999999999999})", "seed", 400},
+      {"POST", "/api/tasks", R"({"parcours":"parcours1","seed":"1"})", "seed", 400},
+      {"POST", "/api/tasks", R"({"parcours":"parcours1","pace":"slow"})", "pace", 400},
+      {"POST", "/api/tasks", R"({"parcours":"parcours1","type":"lift"})", "type", 400},
+      {"POST", "/api/tasks", R"({"parcours":"parcours1","human":{"nose":1}})", "human.nose", 400},
+      {"POST", "/api/tasks", R"({"parcours":"parcours1","extra":1})", "extra", 400},
+      {"POST", "/api/tasks", R"({"parcours":"parcours1","max_sim_time_s":0})", "max_sim_time_s", 400},
+      {"POST", "/api/tasks", R"([1,2])", "body", 400},
+      {"POST", "/api/tasks", R"({"parcours":)", "", 400},
+      {"POST", "/api/experiments", R"({"parcours":"parcours1","trials":0})", "trials", 400},
+      {"POST", "/api/experiments", R"({"parcours":"parcours1","trials":101})", "trials", 400},
+      {"POST", "/api/experiments", R"({"parcours":"parcours1","trials":"3"})", "trials", 400},
+      {"POST", "/api/experiments", R"({"parcours":"atlantis","trials":3})", "parcours", 400},
+      {"GET", "/api/tasks?state=lost", "", "state", 400},
+      {"GET", "/api/tasks?limit=0", "", "limit", 400},
+      {"GET", "/api/tasks?offset=-3", "", "offset", 400},
+      {"GET", "/api/surfels?map=kitchen", "", "map", 400},
+      {"PUT", "/api/parcours/bad%20name", json::parse(sim::builtin_parcours_json("parcours2")).dump(), "name",
+       400},
+      {"PUT", "/api/parcours/mine", json{{"route", "north"}}.dump(), "parcours", 400},
+      {"PUT", "/api/parcours/parcours1", json::parse(sim::builtin_parcours_json("parcours2")).dump(), "",
+       409},
+      {"GET", "/api/tasks/999", "", "", 404},
+      {"GET", "/api/tasks/abc", "", "", 404},
+      {"GET", "/api/tasks/-1", "", "", 404},
+      {"POST", "/api/tasks/12/cancel", "", "", 404},
+      {"GET", "/api/experiments/5", "", "", 404},
+      {"GET", "/api/parcours/atlantis", "", "", 404},
+  };
+  const std::int64_t before = task_count();
+  for (const Case& c : corpus) {
+    const ApiResponse r = call(c.method, c.target, c.body);
+    EXPECT_EQ(r.status, c.status) << c.method << " " << c.target << " " << c.body << " -> " << r.body;
+    EXPECT_EQ(r.content_type, "application/problem+json") << c.target;
+    const json problem = json::parse(r.body);
+    EXPECT_EQ(problem.at("status"), c.status);
+    if (!c.field.empty()) {
+      EXPECT_EQ(problem.value("field", ""), c.field) << r.body;
+      EXPECT_NE(problem.at("detail").get<std::string>().find(c.field), std::string::npos) << r.body;
+    }
+  }
+  EXPECT_EQ(task_count(), before);
+  EXPECT_EQ(call_json("GET", "/api/parcours").at("parcours").size(), 2u);  // no parcours stored either
+  // Wrong content type is the shell's 415.
+  EXPECT_EQ(call("POST", "/api/tasks", kShortCarry, "text/plain").status, 415);
+}
+
+TEST_F(CarryRoutesTest, ParcoursUploadListAndFetch) {
+  json p = json::parse(sim::builtin_parcours_json("parcours2"));
+  p.erase("name");
+  p["description"] = "my copy";
+  EXPECT_EQ(call("PUT", "/api/parcours/copy2", p.dump()).status, 201);
+  EXPECT_EQ(call("PUT", "/api/parcours/copy2", p.dump()).status, 200);
+  const json list = call_json("GET", "/api/parcours").at("parcours");
+  ASSERT_EQ(list.size(), 3u);
+  EXPECT_EQ(list[2].at("name"), "copy2");
+  EXPECT_EQ(list[2].at("builtin"), false);
+  EXPECT_EQ(list[2].at("description"), "my copy");
+  const json fetched = call_json("GET", "/api/parcours/copy2");
+  EXPECT_EQ(fetched.at("name"), "copy2");
+  EXPECT_EQ(fetched.at("route"), p.at("route"));
+  EXPECT_EQ(call_json("GET", "/api/parcours/parcours1").at("name"), "parcours1");
+  // A stored parcours can be used by name.
+  EXPECT_EQ(call("POST", "/api/tasks", R"({"parcours":"copy2","max_sim_time_s":1})").status, 201);
+  ASSERT_TRUE(service_->wait_idle(60));
+}
+
+TEST_F(CarryRoutesTest, ExperimentResource) {
+  const ApiResponse r =
+      call("POST", "/api/experiments", R"({"parcours":"parcours1","trials":2,"seed":8,"max_sim_time_s":1})");
+  ASSERT_EQ(r.status, 201) << r.body;
+  const json e = json::parse(r.body);
+  EXPECT_EQ(e.at("total"), 2);
+  ASSERT_TRUE(service_->wait_idle(60));
+  const json done = call_json("GET", "/api/experiments/" + std::to_string(e.at("id").get<int>()));
+  EXPECT_EQ(done.at("state"), "succeeded");
+  EXPECT_EQ(done.at("finished"), 2);
+  EXPECT_EQ(done.at("trials").at(1).at("seed"), 9);
+  EXPECT_EQ(done.at("table").at("trials"), 2);
+  EXPECT_TRUE(done.at("table").contains("columns"));
+}
+
+TEST_F(CarryRoutesTest, LiveEndpointsAnswerBeforeAnyRealtimeTask) {
+  const json telemetry = call_json("GET", "/api/telemetry");
+  EXPECT_EQ(telemetry.at("topic"), "telemetry");
+  EXPECT_TRUE(telemetry.at("idle").get<bool>());
+  EXPECT_EQ(call("GET", "/api/camera/rgb.png").status, 503);
+  EXPECT_EQ(call("GET", "/api/camera/depth.png").status, 503);
+  EXPECT_EQ(call("GET", "/api/surfels?map=scene").status, 503);
+  EXPECT_EQ(call("GET", "/api/surfels").status, 503);  // the model is not warmed up in this fixture
+}
+
+TEST_F(CarryRoutesTest, OpenApiListsEveryCarryRoute) {
+  const json doc = call_json("GET", "/api/openapi.json");
+  const json& paths = doc.at("paths");
+  const std::vector<std::pair<std::string, std::string>> expected = {
+      {"/api/tasks", "post"},          {"/api/tasks", "get"},
+      {"/api/tasks/{id}", "get"},      {"/api/tasks/{id}/cancel", "post"},
+      {"/api/experiments", "post"},    {"/api/experiments/{id}", "get"},
+      {"/api/parcours", "get"},        {"/api/parcours/{name}", "get"},
+      {"/api/parcours/{name}", "put"}, {"/api/telemetry", "get"},
+      {"/api/camera/rgb.png", "get"},  {"/api/camera/depth.png", "get"},
+      {"/api/surfels", "get"}};
+  for (const auto& [path, method] : expected) {
+    ASSERT_TRUE(paths.contains(path)) << path;
+    ASSERT_TRUE(paths.at(path).contains(method)) << method << " " << path;
+    EXPECT_FALSE(paths.at(path).at(method).at("summary").get<std::string>().empty());
+  }
+  EXPECT_TRUE(paths.at("/api/tasks").at("post").at("responses").contains("201"));
+}
+
+}  // namespace
+}  // namespace cocarry::server

@@ -1,0 +1,140 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+
+#include "server/carry/store.hpp"
+
+namespace cocarry::server {
+namespace {
+
+class StoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("cocarry_store_" + std::to_string(std::random_device{}()) + "_" + std::to_string(::getpid()));
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::filesystem::path dir_;
+};
+
+TEST_F(StoreTest, TasksSurviveReopenAndInterruptedOnesFail) {
+  std::int64_t queued_id = 0, running_id = 0, done_id = 0;
+  {
+    Store store(dir_);
+    queued_id = store.create_task("carry", R"({"parcours":"parcours1"})").id;
+    running_id = store.create_task("carry", R"({"parcours":"parcours2"})").id;
+    done_id = store.create_task("carry", R"({"parcours":"parcours1","seed":3})").id;
+    store.mark_running(running_id);
+    store.mark_running(done_id);
+    store.update_progress(running_id, "follow", 0.5);
+    EXPECT_TRUE(store.finish_task(done_id, "succeeded", R"({"success":true})", ""));
+  }
+  Store store(dir_);
+  EXPECT_EQ(store.fail_interrupted("server stopped while the task was running"), 1);
+  const auto queued = store.task(queued_id);
+  const auto running = store.task(running_id);
+  const auto done = store.task(done_id);
+  ASSERT_TRUE(queued && running && done);
+  EXPECT_EQ(queued->state, "queued");
+  EXPECT_EQ(queued->request_json, R"({"parcours":"parcours1"})");
+  EXPECT_EQ(running->state, "failed");
+  EXPECT_EQ(running->phase, "follow");
+  EXPECT_EQ(running->error, "server stopped while the task was running");
+  EXPECT_FALSE(running->finished_at.empty());
+  EXPECT_EQ(done->state, "succeeded");
+  EXPECT_EQ(done->result_json, R"({"success":true})");
+  EXPECT_DOUBLE_EQ(done->progress, 1.0);
+}
+
+TEST_F(StoreTest, ListsNewestFirstWithFilterAndPaging) {
+  Store store(dir_);
+  for (int i = 0; i < 5; ++i) store.create_task("carry", "{\"seed\":" + std::to_string(i) + "}");
+  store.mark_running(2);
+  const auto all = store.tasks({});
+  ASSERT_EQ(all.size(), 5u);
+  EXPECT_EQ(all.front().id, 5);
+  EXPECT_EQ(all.back().id, 1);
+  const auto page = store.tasks({.state = std::nullopt, .limit = 2, .offset = 2});
+  ASSERT_EQ(page.size(), 2u);
+  EXPECT_EQ(page[0].id, 3);
+  const auto running = store.tasks({.state = std::string("running")});
+  ASSERT_EQ(running.size(), 1u);
+  EXPECT_EQ(running[0].id, 2);
+  EXPECT_EQ(store.count_tasks(std::string("queued")), 4);
+  EXPECT_EQ(store.count_tasks(std::nullopt), 5);
+}
+
+TEST_F(StoreTest, FinishingTwiceIsRefused) {
+  Store store(dir_);
+  const auto id = store.create_task("carry", "{}").id;
+  store.mark_running(id);
+  EXPECT_TRUE(store.finish_task(id, "canceled", "", "canceled by the user"));
+  EXPECT_FALSE(store.finish_task(id, "succeeded", "{}", ""));
+  EXPECT_EQ(store.task(id)->state, "canceled");
+}
+
+TEST_F(StoreTest, ExperimentsOwnTheirTrials) {
+  Store store(dir_);
+  const auto experiment = store.create_experiment(R"({"trials":2})");
+  store.create_task("carry", "{}", experiment.id);
+  store.create_task("carry", "{}");
+  store.create_task("carry", "{}", experiment.id);
+  const auto trials = store.experiment_tasks(experiment.id);
+  ASSERT_EQ(trials.size(), 2u);
+  EXPECT_LT(trials[0].id, trials[1].id);
+  store.finish_experiment(experiment.id, "succeeded", R"({"table":[]})");
+  EXPECT_EQ(store.experiment(experiment.id)->result_json, R"({"table":[]})");
+  EXPECT_FALSE(store.experiment(999).has_value());
+}
+
+TEST_F(StoreTest, MarkRunningOnlyFromQueuedAndQueuedListOldestFirst) {
+  Store store(dir_);
+  const auto a = store.create_task("carry", "{}").id;
+  const auto b = store.create_task("carry", "{}").id;
+  const auto c = store.create_task("carry", "{}").id;
+  EXPECT_TRUE(store.finish_task(b, "canceled", "", "canceled by the user"));
+  EXPECT_FALSE(store.mark_running(b));
+  EXPECT_TRUE(store.mark_running(c));
+  EXPECT_FALSE(store.mark_running(c));
+  const auto queued = store.queued_tasks();
+  ASSERT_EQ(queued.size(), 1u);
+  EXPECT_EQ(queued[0].id, a);
+}
+
+TEST_F(StoreTest, ParcoursSurviveReopenAndReplace) {
+  {
+    Store store(dir_);
+    store.put_parcours("hall", R"({"name":"hall","v":1})");
+    store.put_parcours("corridor", R"({"name":"corridor"})");
+    store.put_parcours("hall", R"({"name":"hall","v":2})");
+  }
+  Store store(dir_);
+  EXPECT_EQ(store.parcours("hall").value_or(""), R"({"name":"hall","v":2})");
+  EXPECT_FALSE(store.parcours("nowhere").has_value());
+  EXPECT_EQ(store.parcours_names(), (std::vector<std::string>{"corridor", "hall"}));
+}
+
+TEST_F(StoreTest, ExperimentPartialResultKeepsState) {
+  Store store(dir_);
+  const auto id = store.create_experiment("{}").id;
+  store.mark_experiment_running(id);
+  store.update_experiment_result(id, R"({"successes":1})");
+  const auto e = store.experiment(id);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->state, "running");
+  EXPECT_EQ(e->result_json, R"({"successes":1})");
+}
+
+TEST_F(StoreTest, UnopenableDatabaseNamesTheFile) {
+  std::filesystem::create_directories(dir_ / "cocarry.sqlite3");  // a folder where the file should be
+  try {
+    Store store(dir_);
+    FAIL() << "opened a directory as a database";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cocarry.sqlite3"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace cocarry::server

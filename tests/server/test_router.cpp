@@ -1,0 +1,191 @@
+#include <gtest/gtest.h>
+
+#include "server/router.hpp"
+
+using namespace cocarry::server;
+
+namespace {
+
+RouteDoc doc(std::string summary) {
+  RouteDoc d;
+  d.summary = std::move(summary);
+  return d;
+}
+
+Handler reply(std::string tag) {
+  return [tag](const ApiRequest& r) {
+    nlohmann::json j = {{"tag", tag}, {"params", r.params}, {"query", r.query}, {"body", r.body}};
+    return ApiResponse::json(200, j);
+  };
+}
+
+class RouterTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    router_.add("GET", "/api/tasks", doc("%s"), reply("list"));
+    router_.add("POST", "/api/tasks", {"create", {{201, "created"}}, BodyKind::kJson}, reply("create"));
+    router_.add("GET", "/api/tasks/{id}", doc("%s"), reply("get"));
+    router_.add("GET", "/api/tasks/stats", doc("%s"), reply("stats"));
+    router_.add("POST", "/api/tasks/{id}/cancel", doc("%s"), reply("cancel"));
+    router_.add("PUT", "/api/parcours/{name}", {"put", {}, BodyKind::kJson}, reply("put"));
+    router_.add("GET", "/api/fail", doc("%s"),
+                [](const ApiRequest&) -> ApiResponse { throw std::runtime_error("boom"); });
+    router_.add("GET", "/api/missing/{id}", doc("%s"), [](const ApiRequest& r) -> ApiResponse {
+      throw ApiError(404, "no thing " + r.params.at("id"));
+    });
+  }
+  ApiResponse get(std::string_view target) const { return router_.dispatch({"GET", target, "", ""}); }
+  static nlohmann::json json_of(const ApiResponse& r) { return nlohmann::json::parse(r.body); }
+  Router router_;
+};
+
+TEST_F(RouterTest, MatchesLiteralsAndParameters) {
+  auto m = router_.match("GET", "/api/tasks/42");
+  ASSERT_NE(m.route, nullptr);
+  EXPECT_EQ(m.route->pattern, "/api/tasks/{id}");
+  EXPECT_EQ(m.params.at("id"), "42");
+
+  m = router_.match("POST", "/api/tasks/a%2Fb/cancel");
+  ASSERT_NE(m.route, nullptr);
+  EXPECT_EQ(m.params.at("id"), "a/b");  // decoded after splitting: %2F stays inside the segment
+}
+
+TEST_F(RouterTest, LiteralSegmentBeatsParameter) {
+  auto m = router_.match("GET", "/api/tasks/stats");
+  ASSERT_NE(m.route, nullptr);
+  EXPECT_EQ(m.route->pattern, "/api/tasks/stats");
+}
+
+TEST_F(RouterTest, NoMatchForOtherShapes) {
+  for (const char* path :
+       {"/api/tasks/", "/api/tasks//cancel", "/api/task", "/api/tasks/1/2", "api/tasks", "/api"}) {
+    SCOPED_TRACE(path);
+    auto m = router_.match("GET", path);
+    EXPECT_EQ(m.route, nullptr);
+    EXPECT_TRUE(m.allowed.empty());
+  }
+}
+
+TEST_F(RouterTest, ReportsAllowedMethods) {
+  auto m = router_.match("DELETE", "/api/tasks");
+  EXPECT_EQ(m.route, nullptr);
+  EXPECT_EQ(m.allowed, (std::vector<std::string>{"GET", "POST"}));
+}
+
+TEST_F(RouterTest, DispatchUnknownPathIs404Problem) {
+  const ApiResponse r = get("/api/nothing?x=1");
+  EXPECT_EQ(r.status, 404);
+  EXPECT_EQ(r.content_type, "application/problem+json");
+  const auto j = json_of(r);
+  EXPECT_EQ(j.at("type"), kProblemNoRoute);
+  EXPECT_EQ(j.at("status"), 404);
+  EXPECT_EQ(j.at("instance"), "/api/nothing");
+}
+
+TEST_F(RouterTest, DispatchWrongMethodIs405WithAllow) {
+  const ApiResponse r = router_.dispatch({"DELETE", "/api/tasks", "", ""});
+  EXPECT_EQ(r.status, 405);
+  EXPECT_EQ(r.content_type, "application/problem+json");
+  ASSERT_EQ(r.headers.size(), 1u);
+  EXPECT_EQ(r.headers[0].first, "Allow");
+  EXPECT_EQ(r.headers[0].second, "GET, POST");
+  EXPECT_EQ(json_of(r).at("status"), 405);
+}
+
+TEST_F(RouterTest, DispatchPassesParamsQueryAndBody) {
+  auto r = get("/api/tasks/7?verbose=1&name=a%20b");
+  ASSERT_EQ(r.status, 200);
+  auto j = json_of(r);
+  EXPECT_EQ(j.at("tag"), "get");
+  EXPECT_EQ(j.at("params").at("id"), "7");
+  EXPECT_EQ(j.at("query").at("name"), "a b");
+
+  r = router_.dispatch({"POST", "/api/tasks", "application/json; charset=utf-8", R"({"parcours":"p1"})"});
+  ASSERT_EQ(r.status, 200);
+  EXPECT_EQ(json_of(r).at("body").at("parcours"), "p1");
+  r = router_.dispatch({"PUT", "/api/parcours/x", "application/vnd.cocarry+json", "[1,2]"});
+  EXPECT_EQ(r.status, 200);
+}
+
+TEST_F(RouterTest, DispatchRejectsWrongContentTypeWith415) {
+  for (const char* type : {"", "text/plain", "application/x-www-form-urlencoded", "application/jsonx"}) {
+    SCOPED_TRACE(type);
+    const ApiResponse r = router_.dispatch({"POST", "/api/tasks", type, "{}"});
+    EXPECT_EQ(r.status, 415);
+    EXPECT_EQ(r.content_type, "application/problem+json");
+    EXPECT_EQ(json_of(r).at("type"), kProblemUnsupportedMediaType);
+  }
+}
+
+TEST_F(RouterTest, DispatchRejectsMalformedJsonWith400) {
+  for (const char* body : {"", "{", "{\"a\":}", "nul", "{} {}"}) {
+    SCOPED_TRACE(body);
+    const ApiResponse r = router_.dispatch({"POST", "/api/tasks", "application/json", body});
+    EXPECT_EQ(r.status, 400);
+    EXPECT_EQ(json_of(r).at("type"), kProblemMalformedJson);
+  }
+}
+
+TEST_F(RouterTest, DispatchRejectsMalformedQueryWith400) {
+  const ApiResponse r = get("/api/tasks?x=%zz");
+  EXPECT_EQ(r.status, 400);
+  EXPECT_EQ(json_of(r).at("type"), kProblemBadRequest);
+}
+
+TEST_F(RouterTest, HandlerErrorsBecomeProblems) {
+  ApiResponse r = get("/api/missing/9");
+  EXPECT_EQ(r.status, 404);
+  EXPECT_EQ(json_of(r).at("detail"), "no thing 9");
+  EXPECT_EQ(json_of(r).at("type"), kProblemNotFound);
+  r = get("/api/fail");
+  EXPECT_EQ(r.status, 500);
+  EXPECT_EQ(r.content_type, "application/problem+json");
+  EXPECT_EQ(json_of(r).at("detail").get<std::string>().find("boom"),
+            std::string::npos);  // internals stay in the log
+}
+
+TEST(Router, AddRejectsMalformedRoutes) {
+  Router r;
+  const auto h = reply("x");
+  EXPECT_THROW(r.add("get", "/api/a", {}, h), std::invalid_argument);
+  EXPECT_THROW(r.add("GET", "api/a", {}, h), std::invalid_argument);
+  EXPECT_THROW(r.add("GET", "/api/a/", {}, h), std::invalid_argument);
+  EXPECT_THROW(r.add("GET", "/api//a", {}, h), std::invalid_argument);
+  EXPECT_THROW(r.add("GET", "/api/{}", {}, h), std::invalid_argument);
+  EXPECT_THROW(r.add("GET", "/api/{1d}", {}, h), std::invalid_argument);
+  EXPECT_THROW(r.add("GET", "/api/x{id}", {}, h), std::invalid_argument);
+  EXPECT_THROW(r.add("GET", "/api/{id}/{id}", {}, h), std::invalid_argument);
+  EXPECT_THROW(r.add("GET", "/api/a", {}, Handler{}), std::invalid_argument);
+  r.add("GET", "/api/a", {}, h);
+  EXPECT_THROW(r.add("GET", "/api/a", {}, h), std::invalid_argument);
+  EXPECT_NO_THROW(r.add("POST", "/api/a", {}, h));
+}
+
+TEST_F(RouterTest, OpenApiListsEveryRoute) {
+  const auto doc = router_.openapi("cocarry", "9.9");
+  EXPECT_EQ(doc.at("openapi"), "3.0.3");
+  EXPECT_EQ(doc.at("info").at("version"), "9.9");
+  std::size_t operations = 0;
+  for (const auto& [path, ops] : doc.at("paths").items()) operations += ops.size();
+  EXPECT_EQ(operations, router_.routes().size());
+  const auto& create = doc.at("paths").at("/api/tasks").at("post");
+  EXPECT_EQ(create.at("summary"), "create");
+  EXPECT_TRUE(create.at("responses").contains("201"));
+  EXPECT_TRUE(create.contains("requestBody"));
+  const auto& cancel = doc.at("paths").at("/api/tasks/{id}/cancel").at("post");
+  ASSERT_EQ(cancel.at("parameters").size(), 1u);
+  EXPECT_EQ(cancel.at("parameters")[0].at("name"), "id");
+  EXPECT_EQ(cancel.at("parameters")[0].at("in"), "path");
+  EXPECT_TRUE(doc.at("paths").at("/api/tasks").at("get").at("responses").contains("200"));
+}
+
+TEST(JsonMediaType, Recognises) {
+  EXPECT_TRUE(is_json_media_type("application/json"));
+  EXPECT_TRUE(is_json_media_type("Application/JSON ; charset=utf-8"));
+  EXPECT_TRUE(is_json_media_type("application/problem+json"));
+  EXPECT_FALSE(is_json_media_type("text/json"));
+  EXPECT_FALSE(is_json_media_type("application/json5"));
+  EXPECT_FALSE(is_json_media_type(""));
+}
+
+}  // namespace
