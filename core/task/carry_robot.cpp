@@ -318,7 +318,9 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
   obs.grippers_closed = m.grippers_close && left_holds && right_holds;
   obs.grippers_open = m.left_gripper.opening > 0.9 && m.right_gripper.opening > 0.9;
   obs.grip_lost = holds_table(phase_before) && !(left_holds && right_holds);
-  if (holds_table(phase_before) && obs.table_tracked) {
+  // The hands against the tracked grasp points, while the table is held steady (while
+  // it is set down its pitch changes fast and the grippers' own report suffices).
+  if (holds_table(phase_before) && phase_before != CarryPhase::lower && obs.table_tracked) {
     const Eigen::Isometry3d T_base_torso = m.T_base_torso();
     for (Side side : {Side::left, Side::right}) {
       const Eigen::Vector3d hand = T_base_torso * m.measured_hand(side).translation();

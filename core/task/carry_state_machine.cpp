@@ -83,7 +83,10 @@ bool step_carry(CarryState& state, const CarryObservations& obs, const CarryPara
   // Losing the grip while the table is held is checked before tracking: regrasping
   // realigns to the table anyway.
   if (holds_table(before) && obs.grip_lost) {
-    if (state.regrasps >= params.max_regrasps) {
+    if (before == CarryPhase::lower) {
+      // Setting the table down anyway: its end is on the floor, so let go.
+      enter(state, CarryPhase::release, obs.t_s);
+    } else if (state.regrasps >= params.max_regrasps) {
       fail(state, "grip lost too often", obs.t_s);
     } else {
       ++state.regrasps;

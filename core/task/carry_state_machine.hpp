@@ -7,7 +7,8 @@
 //          -> release -> done
 // Recovery: lowering too early: lower waits `settle_s` after setting down; a lift in
 //             that time returns to follow (the human held the table too low, seed VII);
-//           grip lost: regrasp (stop, open, realign, close) -> wait_lift;
+//           grip lost: regrasp (stop, open, realign, close) -> wait_lift; while
+//             lowering, the table is being set down anyway: release;
 //           tracking lost: relocalize (hold still, global registration) -> the phase it
 //             interrupted;
 //           anything unrecoverable or a timeout: safe_stop (base stopped, table lowered,

@@ -57,6 +57,8 @@ const std::vector<TransitionCase> kCases = {
     {"human lowers", CarryPhase::follow, [](O&) {}, 20, CarryPhase::lower},
     {"grip lost while following", CarryPhase::follow, [](O& o) { o.table_lifted = o.grip_lost = true; }, 20,
      CarryPhase::regrasp},
+    {"grip lost while lowering", CarryPhase::lower, [](O& o) { o.grip_lost = true; }, 0.5,
+     CarryPhase::release},
     {"lowered but not settled", CarryPhase::lower, [](O& o) { o.lower_complete = true; }, 0.5,
      CarryPhase::lower},
     {"held too low, lifted again", CarryPhase::lower, [](O& o) { o.table_lifted = true; }, 0.5,
