@@ -78,6 +78,8 @@ struct CarryRobot::Impl {
   Odometry odometry;
   RgbdFrame frame;
   LaserScan base_scan, chest_scan;
+  bool chest_pending = false;  // a chest scan arrived since the last people update
+  int hand_error_frames = 0;   // consecutive frames with the hands off the grasp points
 
   // Table estimate.
   Eigen::Isometry3d T_odom_table = Eigen::Isometry3d::Identity();
@@ -283,7 +285,13 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
       devices.base_laser && check(devices.base_laser->read(m.base_scan)) == DeviceStatus::ok;
   const bool chest_new =
       devices.chest_laser && check(devices.chest_laser->read(m.chest_scan)) == DeviceStatus::ok;
-  if (base_new || chest_new) m.process_scans(base_new, chest_new);
+  // One tracker update per scan pair, paced by the base laser (legs): a chest scan alone
+  // would count as a cycle without legs and keep tracks from being confirmed.
+  m.chest_pending = m.chest_pending || chest_new;
+  if (base_new) {
+    m.process_scans(true, m.chest_pending);
+    m.chest_pending = false;
+  }
   const auto partner =
       people::find_partner_at_far_side(m.people_out.tracks, planar(m.T_odom_table), p.partner);
 
@@ -319,15 +327,21 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
   obs.grippers_open = m.left_gripper.opening > 0.9 && m.right_gripper.opening > 0.9;
   obs.grip_lost = holds_table(phase_before) && !(left_holds && right_holds);
   // The hands against the tracked grasp points, while the table is held steady (while
-  // it is set down its pitch changes fast and the grippers' own report suffices).
-  if (holds_table(phase_before) && phase_before != CarryPhase::lower && obs.table_tracked) {
-    const Eigen::Isometry3d T_base_torso = m.T_base_torso();
-    for (Side side : {Side::left, Side::right}) {
-      const Eigen::Vector3d hand = T_base_torso * m.measured_hand(side).translation();
-      if ((hand - m.T_base_table * m.grasp_point_table(side)).norm() > p.grip.max_hand_error_m)
-        obs.grip_lost = true;
+  // it is set down its pitch changes fast and the grippers' own report suffices). Only a
+  // mismatch that persists over several frames counts: one poor registration must not
+  // make the robot let go of a table it holds.
+  if (snap.frame_processed) {
+    bool far = false;
+    if (holds_table(phase_before) && phase_before != CarryPhase::lower && obs.table_tracked) {
+      const Eigen::Isometry3d T_base_torso = m.T_base_torso();
+      for (Side side : {Side::left, Side::right}) {
+        const Eigen::Vector3d hand = T_base_torso * m.measured_hand(side).translation();
+        far = far || (hand - m.T_base_table * m.grasp_point_table(side)).norm() > p.grip.max_hand_error_m;
+      }
     }
+    m.hand_error_frames = far ? m.hand_error_frames + 1 : 0;
   }
+  if (m.hand_error_frames >= p.grip.hand_error_frames) obs.grip_lost = true;
   obs.lift_complete = std::abs(m.trunk.position - (m.grasp_trunk_m + p.geometry.lift_height_m)) <
                       p.approach.trunk_tolerance_m;
   obs.lower_complete = std::abs(m.trunk.position - m.grasp_trunk_m) < p.approach.trunk_tolerance_m;

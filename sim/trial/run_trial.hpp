@@ -13,20 +13,11 @@
 
 namespace cocarry::sim {
 
-// The robot's parameters in a trial. The task does not wait for its partner: the
-// people tracker's start condition is not yet reliable on the rendered scans, and the
-// paper's experiments (Table I) start with the human already at the table.
-inline CarryRobotParams trial_robot_params() {
-  CarryRobotParams params;
-  params.task.wait_for_partner = false;
-  return params;
-}
-
 struct TrialConfig {
   Parcours parcours;
   std::uint64_t seed = 1;
-  WorldParams world;  // its seed is replaced by `seed`
-  CarryRobotParams robot = trial_robot_params();
+  WorldParams world;       // its seed is replaced by `seed`
+  CarryRobotParams robot;  // the task waits for its partner, as in the RoboCup demo
   double control_rate_hz = 100.0;
   double camera_rate_hz = 20.0;
   int camera_width = 160, camera_height = 120;

@@ -11,6 +11,7 @@
 #include <numbers>
 
 #include "hw/robot/urdf_loader.hpp"
+#include "sim/sensors/demo_world.hpp"
 #include "sim/sensors/rgbd_renderer.hpp"
 #include "sim/sensors/world_scene.hpp"
 #include "sim/trial/run_trial.hpp"
@@ -28,18 +29,6 @@ Parcours training_room() {
   p.robot_start = {-3, 0, 0};
   p.human_start = {3, 0, 0};
   return p;
-}
-
-Eigen::Isometry3d look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
-  const Eigen::Vector3d z = (target - eye).normalized();
-  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
-  const Eigen::Vector3d y = z.cross(x);
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear().col(0) = x;
-  T.linear().col(1) = y;
-  T.linear().col(2) = z;
-  T.translation() = eye;
-  return T;
 }
 
 SurfelMap learn_table_model() {

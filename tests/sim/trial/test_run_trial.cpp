@@ -33,10 +33,13 @@ TrialConfig short_trial(double sim_s, std::uint64_t seed) {
 TEST(Trial, ApproachesAndGraspsTheTableFromARoughMapPrior) {
   LastSnapshot last;
   const TrialResult r = run_trial(short_trial(14.0, 3), &last);
-  ASSERT_GE(r.phases.size(), 3u);
-  EXPECT_EQ(r.phases[0].phase, "approach");
-  EXPECT_EQ(r.phases[1].phase, "grasp");
-  EXPECT_EQ(r.phases[2].phase, "wait_lift");
+  ASSERT_GE(r.phases.size(), 4u);
+  // The partner, standing at the far end of the table, is found by the lasers at once.
+  EXPECT_EQ(r.phases[0].phase, "wait_partner");
+  EXPECT_LT(r.phases[0].end_s, 1.0);
+  EXPECT_EQ(r.phases[1].phase, "approach");
+  EXPECT_EQ(r.phases[2].phase, "grasp");
+  EXPECT_EQ(r.phases[3].phase, "wait_lift");
   EXPECT_LT(r.hand_grasp_error_m, 0.03);
   // The estimate the robot acted on agrees with the truth it never saw.
   ASSERT_TRUE(last.tracked);
@@ -93,8 +96,8 @@ TEST(Trial, CarriesTheTableToTheGoalOfParcours1) {
   EXPECT_TRUE(r.collisions.empty());
   std::vector<std::string> phases;
   for (const PhaseInterval& p : r.phases) phases.push_back(p.phase);
-  const std::vector<std::string> nominal = {"approach", "grasp", "wait_lift", "lift",
-                                            "follow",   "lower", "release",   "done"};
+  const std::vector<std::string> nominal = {"wait_partner", "approach", "grasp",   "wait_lift", "lift",
+                                            "follow",       "lower",    "release", "done"};
   EXPECT_EQ(phases, nominal);
 }
 
