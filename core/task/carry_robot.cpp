@@ -489,13 +489,12 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
   check(devices.trunk_lift->write(trunk_goal));
   check(devices.torso_yaw->write(0.0));
   check(devices.base->write(base_cmd));
-  const Eigen::Vector3d look_at_base = m.T_base_table.translation();
-  const Eigen::Vector2d head = m.aim_head(
-      m.T_base_torso().inverse() *
-      (m.has_estimate
-           ? look_at_base
-           : (planar_pose(m.odometry.x_m, m.odometry.y_m, m.odometry.yaw_rad).inverse() * m.T_odom_table)
-                 .translation()));
+  // Look at the table: its latest estimate, or the map prior before the first one.
+  const Eigen::Isometry3d T_base_table_aim =
+      m.has_estimate
+          ? m.T_base_table
+          : planar_pose(m.odometry.x_m, m.odometry.y_m, m.odometry.yaw_rad).inverse() * m.T_odom_table;
+  const Eigen::Vector2d head = m.aim_head(m.T_base_torso().inverse() * T_base_table_aim.translation());
   check(devices.head_pan->write(head[0]));
   check(devices.head_tilt->write(head[1]));
 
