@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "sim/world/parcours.hpp"
+
 namespace cocarry::sim {
 
 // A convex primitive centred on its body frame's origin.
@@ -39,20 +41,10 @@ struct BodyPart {
   Eigen::Isometry3d T_world_part = Eigen::Isometry3d::Identity();
 };
 
-// Static scene, from the parcours: walls are vertical boxes over a floor segment.
-struct WallGroundTruth {
-  Eigen::Vector2d a_m = Eigen::Vector2d::Zero();  // segment end points on the floor
-  Eigen::Vector2d b_m = Eigen::Vector2d::Zero();
-  double thickness_m = 0.1;
-  double height_m = 1.0;
-};
-
-// Obstacles are vertical cylinders standing on the floor (the black disks of Fig. 7).
-struct ObstacleGroundTruth {
-  Eigen::Vector2d center_m = Eigen::Vector2d::Zero();
-  double radius_m = 0.2;
-  double height_m = 0.8;
-};
+// Static scene: the parcours' own walls (vertical boxes over a floor segment) and
+// obstacles (vertical cylinders, the black disks of Fig. 7).
+using WallGroundTruth = Wall;
+using ObstacleGroundTruth = Obstacle;
 
 struct RobotGroundTruth {
   // base_link: on the floor at the centre of the base, x forward.

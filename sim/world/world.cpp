@@ -454,16 +454,9 @@ void World::update_score() {
 void World::fill_ground_truth(WorldGroundTruth& out) const {
   out.stamp_s = now_s();
   // Static scene.
-  out.walls.resize(parcours_.walls.size());
-  for (std::size_t i = 0; i < parcours_.walls.size(); ++i) {
-    const Wall& w = parcours_.walls[i];
-    out.walls[i] = {w.a_m, w.b_m, w.thickness_m, w.height_m};
-  }
-  out.obstacles.resize(parcours_.obstacles.size());
-  for (std::size_t i = 0; i < parcours_.obstacles.size(); ++i) {
-    const Obstacle& o = parcours_.obstacles[i];
-    out.obstacles[i] = {o.center_m, o.radius_m, o.height_m};
-  }
+  // Same sizes after the first call, so the copies reuse the buffers.
+  out.walls = parcours_.walls;
+  out.obstacles = parcours_.obstacles;
 
   // Robot: anchor frames, then every visual.
   const RobotModel& m = robot_.model;
