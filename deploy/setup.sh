@@ -11,6 +11,7 @@ packages=(
   nlohmann-json3-dev libspdlog-dev libfmt-dev liburdfdom-dev liburdfdom-headers-dev
   libsqlite3-dev sqlite3
   libgtest-dev libgmock-dev libbenchmark-dev
+  chromium
 )
 # The machine may ship its own Node.js; Debian's would conflict with it.
 command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
@@ -32,7 +33,10 @@ fi
 # Web dependencies (vendored into web/vendor by web/package.json's scripts).
 if [ -f "$here/web/package.json" ] && [ -f "$here/web/package-lock.json" ]; then
   if [ ! -d "$here/web/node_modules" ] || [ "$here/web/package-lock.json" -nt "$here/web/node_modules/.package-lock.json" ]; then
-    (cd "$here/web" && npm ci --no-audit --no-fund)
+    # playwright-core drives Debian's chromium (above); it must not fetch a browser.
+    (cd "$here/web" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund)
   fi
+  # npm ci vendors on postinstall; this restores web/vendor if it was removed since.
+  [ -f "$here/web/vendor/versions.json" ] || (cd "$here/web" && npm run --silent vendor)
 fi
 echo "setup: ok"
