@@ -109,6 +109,7 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
       std::max(1, static_cast<int>(std::lround(world_params.physics_rate_hz / config.control_rate_hz)));
   const double telemetry_period_s = 1.0 / config.telemetry_rate_hz;
   double next_telemetry_s = 0;
+  double frame_cycle_ms = 0;
   std::string phase_name;
   double done_at_s = -1;
   const double settle_after_done_s = 3.0;  // the human lets go and steps back
@@ -120,8 +121,9 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
     robot.cycle(devices, world.now_s());
     const CarryRobotSnapshot& snap = robot.snapshot();
     if (snap.frame_processed) {
-      track_ms.push_back(
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - cycle_start).count());
+      frame_cycle_ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - cycle_start).count();
+      track_ms.push_back(frame_cycle_ms);
       ++result.tracker.frames;
       if (snap.track.lost) ++result.tracker.lost_frames;
       if (observer) observer->on_frame(robot.last_frame(), truth);
@@ -136,7 +138,8 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
     if (observer && world.now_s() >= next_telemetry_s) {
       next_telemetry_s += telemetry_period_s;
       observer->on_telemetry(
-          {snap, truth, world.score(), camera.frames_rendered() > 0 ? &robot.last_frame() : nullptr});
+          {snap, truth, world.score(), camera.frames_rendered() > 0 ? &robot.last_frame() : nullptr,
+           frame_cycle_ms});
     }
     if (observer && observer->cancel_requested()) robot.cancel();
     if (robot.finished()) {

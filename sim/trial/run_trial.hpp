@@ -37,6 +37,9 @@ struct TrialTelemetry {
   const WorldGroundTruth& truth;
   const WorldScore& score;
   const RgbdFrame* frame;  // the latest camera frame, or nullptr
+  // Wall time of the last control cycle that processed a camera frame (table tracking
+  // included) [ms]; 0 before the first. What TrialResult::tracker.ms_mean averages.
+  double frame_cycle_ms = 0;
 };
 
 class TrialObserver {
