@@ -5,7 +5,8 @@ add_library(cocarry_server_carry STATIC
   telemetry_json.cpp
   camera_png.cpp
   carry_service.cpp
-  carry_routes.cpp)
+  carry_routes.cpp
+  dashboard_json.cpp)
 target_include_directories(cocarry_server_carry PUBLIC ${COCARRY_SOURCE_DIR})
 target_include_directories(cocarry_server_carry SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(cocarry_server_carry

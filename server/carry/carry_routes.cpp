@@ -6,11 +6,14 @@
 
 #include "core/devices/devices.hpp"
 #include "core/perception/surfel_map.hpp"
+#include "core/task/carry_robot.hpp"
 #include "server/carry/camera_png.hpp"
 #include "server/carry/carry_request.hpp"
 #include "server/carry/carry_service.hpp"
+#include "server/carry/dashboard_json.hpp"
 #include "server/hub.hpp"
 #include "server/router.hpp"
+#include "sim/trial/run_trial.hpp"
 #include "sim/world/parcours.hpp"
 
 namespace cocarry::server {
@@ -342,6 +345,41 @@ void add_carry_routes(Router& router, CarryService& service) {
         }
         return r;
       }));
+
+  router.add(
+      "GET", "/api/surfels/associations",
+      {"The live robot's latest frame registered to the table model from the robot's own estimate: the "
+       "associated scene and model surfel means (camera frame) per resolution level, as the paper's Fig. 5",
+       {{200, "{tracked, lost, matched, scene_surfels, log_likelihood, T_camera_model, levels:[{resolution_m, "
+               "pairs}]}; tracked false (and no levels) while the robot is not tracking the table"},
+        {503, "no frame yet, or the model is still being learned"}},
+       BodyKind::kNone},
+      [s](const ApiRequest&) {
+        if (!s->model_surfels_json())
+          throw ApiError(503, "the table model is still being learned; retry in a moment");
+        RgbdFrame frame;
+        Eigen::Isometry3d T_camera_table = Eigen::Isometry3d::Identity();
+        bool tracked = false;
+        if (!s->latest_frame(frame, &T_camera_table, &tracked))
+          throw ApiError(503, "the live robot has not produced a camera frame yet; submit a realtime task");
+        // Not tracking is a state of the robot, not an error of the request.
+        if (!tracked) return ApiResponse::json(200, {{"tracked", false}, {"levels", json::array()}});
+        // The model is learned by now (model_surfels_json), so this returns at once.
+        json body = surfel_associations_json(sim::default_table_model(), frame, T_camera_table,
+                                             CarryRobotParams{}.tracker);
+        body["tracked"] = true;
+        return ApiResponse::json(200, body);
+      });
+
+  router.add("GET", "/api/robot",
+             {"What the dashboard draws: base footprint and drive positions, arm joint and task dimension "
+              "names, table size and legs, human radius, the follower's dead range and the lift thresholds",
+              {{200, "the description"}},
+              BodyKind::kNone},
+             [](const ApiRequest&) {
+               static const json description = robot_description_json(CarryRobotParams{});
+               return ApiResponse::json(200, description);
+             });
 }
 
 std::shared_ptr<CarryService> install_carry_api(Router& router, Hub& hub,

@@ -66,6 +66,12 @@ class CarryService::Observer final : public sim::TrialObserver {
       f.depth_m.assign(telemetry.frame->depth_m.begin(), telemetry.frame->depth_m.end());
       service_.has_frame_ = true;
     }
+    // Kept with the frame for GET /api/surfels/associations.
+    if (telemetry.frame != nullptr) {
+      const CarryRobotSnapshot& robot = telemetry.robot;
+      service_.frame_table_tracked_ = robot.table_tracked && !robot.track.lost;
+      if (service_.frame_table_tracked_) service_.frame_T_camera_table_ = robot.track.T_camera_object;
+    }
   }
 
  private:
@@ -186,10 +192,12 @@ std::string CarryService::latest_telemetry() const {
   return telemetry_;
 }
 
-bool CarryService::latest_frame(RgbdFrame& out) const {
+bool CarryService::latest_frame(RgbdFrame& out, Eigen::Isometry3d* T_camera_table, bool* tracked) const {
   std::lock_guard lock(telemetry_mutex_);
   if (!has_frame_) return false;
   out = *frame_;
+  if (T_camera_table != nullptr) *T_camera_table = frame_T_camera_table_;
+  if (tracked != nullptr) *tracked = frame_table_tracked_;
   return true;
 }
 

@@ -24,6 +24,8 @@
 #include <thread>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "server/carry/carry_request.hpp"
 #include "server/carry/store.hpp"
 #include "sim/trial/trial_result.hpp"
@@ -78,8 +80,10 @@ class CarryService {
 
   // The latest telemetry JSON text of the live robot (idle snapshot when it has no task).
   std::string latest_telemetry() const;
-  // Copies the live robot's latest camera frame; false when there is none yet.
-  bool latest_frame(RgbdFrame& out) const;
+  // Copies the live robot's latest camera frame; false when there is none yet. With
+  // `T_camera_table`, also the robot's table estimate at that moment (T_camera_table is
+  // set and *tracked true only when the robot was tracking the table).
+  bool latest_frame(RgbdFrame& out, Eigen::Isometry3d* T_camera_table = nullptr, bool* tracked = nullptr) const;
   // SurfelMap::to_json of the learned table model; nullopt while it is being learned.
   std::optional<std::string> model_surfels_json() const;
 
@@ -119,6 +123,8 @@ class CarryService {
   std::string telemetry_;
   std::unique_ptr<RgbdFrame> frame_;
   bool has_frame_ = false;
+  Eigen::Isometry3d frame_T_camera_table_ = Eigen::Isometry3d::Identity();
+  bool frame_table_tracked_ = false;
   std::optional<std::string> model_json_;
 
   std::vector<std::thread> threads_;  // last: started after the members above exist

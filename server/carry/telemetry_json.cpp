@@ -10,6 +10,8 @@ namespace {
 
 using nlohmann::json;
 
+constexpr std::size_t kCollisionEvents = 20;
+
 json pose_json(const Eigen::Isometry3d& T) {
   const Eigen::Matrix3d R = T.linear();
   const Eigen::Vector3d p = T.translation();
@@ -116,7 +118,9 @@ json telemetry_json(const sim::TrialTelemetry& telemetry, std::int64_t task_id) 
   out["tracker"] = {{"frame_processed", s.frame_processed},   {"matched_surfels", s.track.matched_surfels},
                     {"scene_surfels", s.track.scene_surfels}, {"log_likelihood", s.track.log_likelihood},
                     {"iterations", s.track.iterations},       {"lost", s.track.lost},
-                    {"lost_frames", s.lost_frames},           {"relocalizations", s.relocalizations}};
+                    {"lost_frames", s.lost_frames},           {"relocalizations", s.relocalizations},
+                    {"cycle_ms", telemetry.frame_cycle_ms}};
+  out["camera"] = {{"stamp_s", telemetry.frame != nullptr ? json(telemetry.frame->stamp_s) : json(nullptr)}};
   // Interaction force: what the table exerts on the human's hands, horizontal part.
   Eigen::Vector3d human_force = Eigen::Vector3d::Zero();
   for (int i = 2; i < 4; ++i)
@@ -139,7 +143,15 @@ json telemetry_json(const sim::TrialTelemetry& telemetry, std::int64_t task_id) 
                       {"confirmed", p.confirmed}});
   out["people"] = {
       {"tracks", std::move(people)}, {"partner_found", s.partner_found}, {"partner_id", s.partner_id}};
+  // The latest collisions, where they happened, for the map (the count covers all).
+  json collisions = json::array();
+  const std::size_t first = score.collisions.size() > kCollisionEvents ? score.collisions.size() - kCollisionEvents : 0;
+  for (std::size_t i = first; i < score.collisions.size(); ++i) {
+    const sim::CollisionEvent& c = score.collisions[i];
+    collisions.push_back({{"t_s", c.time_s}, {"body", c.body}, {"other", c.other}, {"x", c.x_m}, {"y", c.y_m}});
+  }
   out["score"] = {{"waypoint_times_s", score.waypoint_times_s},
+                  {"collision_events", std::move(collisions)},
                   {"goal_time_s", score.goal_time_s},
                   {"collisions", score.collisions.size()},
                   {"peak_interaction_force_n", score.peak_interaction_force_n},

@@ -16,7 +16,9 @@ namespace cocarry::server {
 
 // {"topic":"telemetry","t":sim_s,"task":task_id,"phase":...,"base":...,"wheels":...,
 // "hands":...,"arms":...,"table":...,"lift":...,"tracker":...,"human":...,"people":...,
-// "score":...}; see the .cpp for the full layout.
+// "score":...}; see the .cpp for the full layout. "tracker.cycle_ms" is the wall time of
+// the last cycle that processed a camera frame, "camera.stamp_s" the latest frame's time
+// (null before the first), "score.collision_events" the latest 20 collisions with where.
 nlohmann::json telemetry_json(const sim::TrialTelemetry& telemetry, std::int64_t task_id);
 
 // What the dashboard gets while the live robot has no task: {"topic":"telemetry",

@@ -4,6 +4,7 @@
 #include <set>
 #include <thread>
 
+#include "core/task/carry_robot.hpp"
 #include "server/api_routes.hpp"
 #include "server/carry/carry_routes.hpp"
 #include "server/carry/carry_service.hpp"
@@ -205,6 +206,19 @@ TEST_F(CarryRoutesTest, LiveEndpointsAnswerBeforeAnyRealtimeTask) {
   EXPECT_EQ(call("GET", "/api/camera/depth.png").status, 503);
   EXPECT_EQ(call("GET", "/api/surfels?map=scene").status, 503);
   EXPECT_EQ(call("GET", "/api/surfels").status, 503);  // the model is not warmed up in this fixture
+  EXPECT_EQ(call("GET", "/api/surfels/associations").status, 503);
+}
+
+TEST_F(CarryRoutesTest, RobotDescriptionForTheDashboard) {
+  const ApiResponse r = call("GET", "/api/robot");
+  ASSERT_EQ(r.status, 200) << r.body;
+  const json d = json::parse(r.body);
+  EXPECT_EQ(d.at("base").at("drives_m").size(), 4u);
+  EXPECT_EQ(d.at("arms").at("joints").size(), 7u);
+  // What every task's robot uses (trial_config keeps the default robot parameters).
+  EXPECT_DOUBLE_EQ(d.at("follower").at("dead_range_m").get<double>(),
+                   CarryRobotParams{}.control.base.dead_range_m);
+  EXPECT_DOUBLE_EQ(d.at("lift").at("threshold_rad").get<double>(), CarryRobotParams{}.lift.threshold_rad);
 }
 
 TEST_F(CarryRoutesTest, OpenApiListsEveryCarryRoute) {
@@ -217,7 +231,8 @@ TEST_F(CarryRoutesTest, OpenApiListsEveryCarryRoute) {
       {"/api/parcours", "get"},        {"/api/parcours/{name}", "get"},
       {"/api/parcours/{name}", "put"}, {"/api/telemetry", "get"},
       {"/api/camera/rgb.png", "get"},  {"/api/camera/depth.png", "get"},
-      {"/api/surfels", "get"}};
+      {"/api/surfels", "get"},         {"/api/surfels/associations", "get"},
+      {"/api/robot", "get"}};
   for (const auto& [path, method] : expected) {
     ASSERT_TRUE(paths.contains(path)) << path;
     ASSERT_TRUE(paths.at(path).contains(method)) << method << " " << path;

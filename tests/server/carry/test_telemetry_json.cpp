@@ -69,6 +69,32 @@ TEST(TelemetryJson, CarriesRobotAndTruthFields) {
   EXPECT_DOUBLE_EQ(j["score"]["waypoint_times_s"][0].get<double>(), 8.5);
 }
 
+TEST(TelemetryJson, CameraStampTrackerTimeAndCollisionPlaces) {
+  CarryRobotSnapshot snap;
+  sim::WorldGroundTruth truth;
+  sim::WorldScore score;
+  for (int i = 0; i < 25; ++i) score.collisions.push_back({0.5 * i, "robot", "wall " + std::to_string(i), i * 0.1, -1.0});
+  const nlohmann::json before = telemetry_json({snap, truth, score, nullptr}, 1);
+  EXPECT_TRUE(before["camera"]["stamp_s"].is_null());
+  EXPECT_DOUBLE_EQ(before["tracker"]["cycle_ms"].get<double>(), 0.0);
+
+  RgbdFrame frame;
+  frame.stamp_s = 3.25;
+  const nlohmann::json j = telemetry_json({snap, truth, score, &frame, 7.5}, 1);
+  EXPECT_DOUBLE_EQ(j["camera"]["stamp_s"].get<double>(), 3.25);
+  EXPECT_DOUBLE_EQ(j["tracker"]["cycle_ms"].get<double>(), 7.5);
+  EXPECT_EQ(j["score"]["collisions"], 25);
+  // The latest 20, oldest first, with where they happened.
+  const nlohmann::json& events = j["score"]["collision_events"];
+  ASSERT_EQ(events.size(), 20u);
+  EXPECT_EQ(events[0]["other"], "wall 5");
+  EXPECT_EQ(events[19]["other"], "wall 24");
+  EXPECT_DOUBLE_EQ(events[19]["x"].get<double>(), 2.4);
+  EXPECT_DOUBLE_EQ(events[19]["y"].get<double>(), -1.0);
+  EXPECT_DOUBLE_EQ(events[19]["t_s"].get<double>(), 12.0);
+  EXPECT_EQ(events[19]["body"], "robot");
+}
+
 TEST(TelemetryJson, IdleAndTaskEvents) {
   const nlohmann::json idle = idle_telemetry_json(2);
   EXPECT_TRUE(idle.at("idle").get<bool>());
