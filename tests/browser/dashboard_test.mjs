@@ -1,0 +1,245 @@
+// Browser test of the dashboard: Debian's chromium, driven by playwright-core, against the
+// real `cocarry serve` (free port, temporary --data). It loads the page, starts a fast
+// carry and watches its phases change, starts a realtime carry and watches the map,
+// camera images and surfels update live, cancels it, checks that the console stayed
+// clean, then restarts the server and waits for the page to reconnect by itself.
+//
+//   node dashboard_test.mjs --cocarry build/bin/cocarry --web web --out build/artifacts/browser
+//                           [--chromium /usr/bin/chromium]
+//
+// Timeouts are generous: it runs beside other tests on a loaded 2-core machine.
+import { spawn } from "node:child_process";
+import { mkdirSync, mkdtempSync, rmSync } from "node:fs";
+import { createRequire } from "node:module";
+import { tmpdir } from "node:os";
+import { join, resolve } from "node:path";
+import { createInterface } from "node:readline";
+
+const args = {};
+for (let i = 2; i < process.argv.length; i += 2) args[process.argv[i].replace(/^--/, "")] = process.argv[i + 1];
+for (const required of ["cocarry", "web", "out"]) {
+  if (!args[required]) {
+    console.error(`usage: dashboard_test.mjs --cocarry BIN --web DIR --out DIR [--chromium PATH]; missing --${required}`);
+    process.exit(2);
+  }
+}
+const web = resolve(args.web);
+const out = resolve(args.out);
+const chromiumPath = args.chromium || "/usr/bin/chromium";
+
+// playwright-core is a devDependency of web/ (installed by deploy/setup.sh).
+let chromium;
+try {
+  ({ chromium } = createRequire(join(web, "package.json"))("playwright-core"));
+} catch (e) {
+  console.error(`cannot load playwright-core from ${web}/node_modules (run deploy/setup.sh): ${e.message}`);
+  process.exit(1);
+}
+
+const SECOND = 1000;
+let step = 0;
+const t0 = Date.now();
+function log(text) { console.log(`[${((Date.now() - t0) / 1000).toFixed(1).padStart(6)} s] ${text}`); }
+async function check(name, fn) {
+  step++;
+  log(`step ${step}: ${name}`);
+  await fn();
+}
+
+// ---- the server ----
+
+function startServer(listen, dataDir) {
+  return new Promise((resolvePromise, reject) => {
+    const child = spawn(args.cocarry, ["serve", "--listen", listen, "--web", web, "--data", dataDir],
+                        { stdio: ["ignore", "pipe", "pipe"] });
+    let stderr = "";
+    child.stderr.on("data", (d) => { stderr += d; if (stderr.length > 20000) stderr = stderr.slice(-10000); });
+    child.stderrText = () => stderr;
+    const timer = setTimeout(() => reject(new Error(`server did not print its URL in 60 s:\n${stderr}`)), 60 * SECOND);
+    child.on("exit", (code) => { clearTimeout(timer); reject(new Error(`server exited (${code}) before its URL:\n${stderr}`)); });
+    createInterface({ input: child.stdout }).once("line", (url) => {
+      clearTimeout(timer);
+      child.removeAllListeners("exit");
+      resolvePromise({ child, url: url.trim() });
+    });
+  });
+}
+
+function stopServer(child) {
+  return new Promise((resolvePromise) => {
+    if (child.exitCode !== null) { resolvePromise(child.exitCode); return; }
+    const kill = setTimeout(() => child.kill("SIGKILL"), 20 * SECOND);
+    child.once("exit", (code) => { clearTimeout(kill); resolvePromise(code); });
+    child.kill("SIGTERM");
+  });
+}
+
+// ---- the test ----
+
+const dataDir = mkdtempSync(join(tmpdir(), "cocarry-browser-"));
+mkdirSync(out, { recursive: true });
+let server = null, browser = null, failed = false;
+const consoleErrors = [];
+let tolerateConnectionErrors = false;
+
+async function main() {
+  const started = await startServer("127.0.0.1:0", dataDir);
+  server = started.child;
+  const url = started.url;
+  const port = new URL(url).port;
+  log(`server at ${url}, data ${dataDir}`);
+
+  browser = await chromium.launch({
+    executablePath: chromiumPath,
+    headless: true,
+    // WebGL through SwiftShader: there is no GPU here.
+    args: ["--no-sandbox", "--disable-dev-shm-usage", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+           "--ignore-gpu-blocklist"],
+  });
+  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  page.setDefaultTimeout(60 * SECOND);
+  const connectionNoise = /WebSocket connection to .* failed|ERR_CONNECTION_REFUSED|ERR_CONNECTION_RESET|ERR_EMPTY_RESPONSE|net::ERR_/;
+  page.on("console", (m) => {
+    if (m.type() !== "error") return;
+    if (tolerateConnectionErrors && connectionNoise.test(m.text())) return;
+    consoleErrors.push(`console: ${m.text()} (${m.location().url || ""})`);
+  });
+  page.on("pageerror", (e) => consoleErrors.push(`page error: ${e.message}`));
+  page.on("response", (r) => {
+    if (r.status() >= 400) consoleErrors.push(`HTTP ${r.status()} for ${r.request().method()} ${r.url()}`);
+  });
+  const state = () => page.evaluate(() => window.cocarry && window.cocarry.state);
+  const waitState = (pred, what, timeoutS, arg = null) =>
+    page.waitForFunction(pred, arg, { timeout: timeoutS * SECOND, polling: 250 }).catch(async (e) => {
+      throw new Error(`${what}: ${e.message.split("\n")[0]}; state ${JSON.stringify(await state())}`);
+    });
+
+  await check("the page loads and connects", async () => {
+    await page.goto(url, { waitUntil: "load" });
+    await page.waitForSelector("#conn[data-state=open]", { timeout: 30 * SECOND });
+    await page.waitForFunction(() => document.querySelectorAll("#carry-parcours option").length >= 2, null, { timeout: 30 * SECOND });
+    const vendorOk = await page.evaluate(() => !!document.querySelector("#surfel-view canvas") && !!document.querySelector(".uplot"));
+    if (!vendorOk) throw new Error("three.js canvas or uPlot charts missing: web/vendor not populated?");
+  });
+
+  await check("the table model's surfels show once the server has learned it", async () => {
+    await waitState(() => window.cocarry.state.surfels > 0, "model surfels", 240);
+    const text = await page.textContent("#surfel-count");
+    if (!/model: \d+ surfels/.test(text)) throw new Error(`surfel count text: ${text}`);
+    log(`  ${text}`);
+  });
+
+  let fastId = 0;
+  await check("a fast carry starts and its phase changes", async () => {
+    await page.selectOption("#carry-form select[name=pace]", "fast");
+    await page.fill("#carry-form input[name=seed]", "2");
+    await page.click("#carry-start");
+    await page.waitForFunction(() => /task \d+ queued/.test(document.querySelector("#carry-msg").textContent));
+    fastId = Number((await page.textContent("#carry-msg")).match(/task (\d+)/)[1]);
+    await waitState((id) => { const s = window.cocarry.state; return s.current && s.current.id === id; }, "current is the fast task", 10, fastId);
+    await page.waitForFunction(() => window.cocarry.state.phaseChanges >= 2, null, { timeout: 180 * SECOND, polling: 250 });
+    const s = await state();
+    log(`  phases so far: ${s.phases.join(" -> ")}`);
+    if (s.phases.length < 2) throw new Error(`expected two phases, got ${s.phases}`);
+    await page.waitForSelector(`#history tr[data-id="${fastId}"]`, { timeout: 30 * SECOND });
+  });
+
+  let liveId = 0;
+  await check("a realtime carry updates the map, the camera and the plots", async () => {
+    await page.selectOption("#carry-form select[name=pace]", "realtime");
+    await page.fill("#carry-form input[name=seed]", "1");
+    const before = (await state()).mapUpdates;
+    await page.click("#carry-start");
+    await page.waitForFunction(() => /task \d+ queued \(realtime\)/.test(document.querySelector("#carry-msg").textContent));
+    liveId = Number((await page.textContent("#carry-msg")).match(/task (\d+)/)[1]);
+    await waitState((n) => window.cocarry.state.mapUpdates > n + 25, "map updates", 180, before);
+    await waitState(() => window.cocarry.state.cameraFrames >= 3, "camera frames", 120);
+    const phase = await page.textContent("#hdr-phase");
+    if (!phase || phase === "idle") throw new Error(`header phase: ${phase}`);
+    const task = await page.textContent("#hdr-task");
+    if (task !== `#${liveId}`) throw new Error(`header task ${task}, expected #${liveId}`);
+    // The images are drawn: some pixels are not black.
+    const lit = await page.evaluate(() => ["cam-rgb", "cam-depth"].map((id) => {
+      const c = document.getElementById(id);
+      const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+      let n = 0;
+      for (let i = 0; i < d.length; i += 4) if (d[i] + d[i + 1] + d[i + 2] > 30) n++;
+      return n / (d.length / 4);
+    }));
+    log(`  lit pixels: rgb ${(lit[0] * 100).toFixed(0)} %, depth ${(lit[1] * 100).toFixed(0)} %`);
+    if (!(lit[0] > 0.2 && lit[1] > 0.05)) throw new Error(`camera images look empty: ${lit}`);
+  });
+
+  await check("the scene surfels and the associations with the model show", async () => {
+    await page.click("#panel-surfels .seg label:has(input[value=scene])");
+    await waitState(() => window.cocarry.state.surfelMode === "scene" && window.cocarry.state.surfels > 0, "scene surfels", 60);
+    log(`  ${await page.textContent("#surfel-count")}`);
+    await page.click("#panel-surfels .seg label:has(input[value=assoc])");
+    await page.waitForFunction(() => /\d+ associations/.test(document.querySelector("#surfel-count").textContent), null,
+                               { timeout: 240 * SECOND, polling: 500 });
+    log(`  ${await page.textContent("#surfel-count")}`);
+    await page.waitForTimeout(1500);  // a few more seconds of trails and plots for the screenshot
+    await page.evaluate(() => window.scrollTo(0, 0));
+    await page.waitForTimeout(300);
+    await page.screenshot({ path: join(out, "dashboard.png") });
+    // The whole page in one tall viewport (sticky panels make fullPage shots overlap).
+    const height = await page.evaluate(() => document.documentElement.scrollHeight);
+    await page.setViewportSize({ width: 1280, height: Math.min(height, 4000) });
+    await page.waitForTimeout(500);
+    await page.screenshot({ path: join(out, "dashboard-full.png") });
+    await page.setViewportSize({ width: 1280, height: 800 });
+    log(`  screenshots: ${join(out, "dashboard.png")}, dashboard-full.png`);
+  });
+
+  await check("cancel stops the realtime task", async () => {
+    const current = await state();
+    if (!current.current || current.current.id !== liveId) throw new Error(`current task ${JSON.stringify(current.current)}`);
+    await page.click("#carry-cancel");
+    await page.waitForFunction(() => document.querySelector("#cur-state").textContent === "canceled", null,
+                               { timeout: 120 * SECOND, polling: 250 });
+    await page.waitForFunction((id) => {
+      const row = document.querySelector(`#history tr[data-id="${id}"]`);
+      return row && row.children[1].textContent === "canceled";
+    }, liveId, { timeout: 30 * SECOND });
+    // The finished task's timeline comes from its result (robot time).
+    const segments = await page.$$eval("#timeline > div", (d) => d.length);
+    if (segments < 1) throw new Error("no phase timeline");
+  });
+
+  await check("no console errors so far", async () => {
+    if (consoleErrors.length) throw new Error(`console errors:\n  ${consoleErrors.join("\n  ")}`);
+  });
+
+  await check("the page reconnects by itself after a server restart", async () => {
+    tolerateConnectionErrors = true;
+    await stopServer(server);
+    await page.waitForSelector("#conn[data-state=closed]", { timeout: 30 * SECOND });
+    server = (await startServer(`127.0.0.1:${port}`, dataDir)).child;
+    await page.waitForSelector("#conn[data-state=open]", { timeout: 60 * SECOND });
+    await page.waitForSelector(`#history tr[data-id="${liveId}"]`, { timeout: 30 * SECOND });
+    tolerateConnectionErrors = false;
+    await page.waitForTimeout(1000);
+    if (consoleErrors.length) throw new Error(`console errors:\n  ${consoleErrors.join("\n  ")}`);
+  });
+}
+
+try {
+  await main();
+} catch (e) {
+  failed = true;
+  console.error(`FAILED at step ${step}: ${e.stack || e.message}`);
+  if (server) console.error(`server log (tail):\n${server.stderrText().slice(-4000)}`);
+  try {
+    const pages = browser ? browser.contexts().flatMap((c) => c.pages()) : [];
+    if (pages[0]) {
+      await pages[0].screenshot({ path: join(out, "dashboard-failure.png") });
+      console.error(`failure screenshot: ${join(out, "dashboard-failure.png")}`);
+    }
+  } catch { /* the failure itself matters more */ }
+} finally {
+  if (browser) await browser.close().catch(() => {});
+  if (server) await stopServer(server);
+  rmSync(dataDir, { recursive: true, force: true });
+}
+console.log(failed ? `0 passed, 1 failed (browser dashboard, ${step} steps)` : `1 passed, 0 failed (browser dashboard, ${step} steps)`);
+process.exit(failed ? 1 : 0);
