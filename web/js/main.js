@@ -83,7 +83,10 @@ const live = new Live({
       const first = !loaded;
       loaded = true;
       loadStatic().catch((e) => { tasks.message("carry", `server: ${e.message}`, true); });
-      if (!first) tasks.scheduleHistory();
+      if (!first) {
+        tasks.scheduleHistory();
+        surfels.frameStamp = null;  // a restarted server has no camera frame until a new task
+      }
     }
   },
 });
