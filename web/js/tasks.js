@@ -135,7 +135,7 @@ export class TaskPanel {
     if (changed) {
       this.phases = [];
       this.phaseClock = "wall";
-      if (task.request) this.showParcours(task.request.parcours);
+      if (task.request && (!this.liveTask || this.liveTask === task.id)) this.showParcours(task.request.parcours);
     }
     this.applyTask(task);
   }
@@ -184,9 +184,12 @@ export class TaskPanel {
     if (t.idle || !t.task) { this.liveTask = null; return; }
     if (this.liveTask !== t.task) {
       this.liveTask = t.task;
-      // Follow the live robot unless the user watches another task that is still going.
-      if (!this.current || (this.current.id !== t.task && FINISHED.has(this.current.state)))
-        getJson(`/api/tasks/${t.task}`).then((task) => this.setCurrent(task)).catch(() => {});
+      // The map shows the live robot's parcours; the panel follows the live robot unless
+      // the user watches another task that is still going.
+      getJson(`/api/tasks/${t.task}`).then((task) => {
+        if (task.request && (!this.liveTask || this.liveTask === task.id)) this.showParcours(task.request.parcours);
+        if (!this.current || (this.current.id !== t.task && FINISHED.has(this.current.state))) this.setCurrent(task);
+      }).catch(() => {});
     }
     if (!this.current || this.current.id !== t.task || this.phaseClock === "robot") return;
     if (this.phaseClock === "wall") { this.phases = []; this.phaseClock = "live"; }
