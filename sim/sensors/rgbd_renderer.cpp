@@ -16,16 +16,22 @@ namespace cocarry::sim {
 
 namespace {
 
+// Frames trace 16-wide packets over 4x4 pixel tiles (AVX-512 where the CPU has it;
+// Embree emulates the width otherwise); the raw baseline of the benchmark keeps the
+// 8-wide 4x2 packets that REFERENCE.md's floor was measured with.
 constexpr int kTileW = 4;
-constexpr int kTileH = 2;
-constexpr int kTileRowsPerChunk = 2;
+constexpr int kTileH = 4;
+constexpr int kRawTileH = 2;
+constexpr int kTileRowsPerChunk = 1;
+constexpr int kRawTileRowsPerChunk = 2;
 constexpr int kRowsPerChunk = 4;
 constexpr float kShadowTfar = 0.999f;  // stop the projector ray just short of the lit point
 constexpr unsigned kInvalid = RTC_INVALID_GEOMETRY_ID;
 
 enum PixelState : std::uint8_t { kNoDepth = 0, kCandidate = 1, kShadowed = 2 };
 
-void init_ray(RTCRay8& r, int k, const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tfar,
+template <class RayN>
+void init_ray(RayN& r, int k, const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tfar,
               unsigned mask) {
   r.org_x[k] = o.x();
   r.org_y[k] = o.y();
@@ -77,7 +83,7 @@ CameraIntrinsics kinect_intrinsics(const KinectParams& p) {
 RgbdRenderer::RgbdRenderer(const RgbdRendererParams& params) : params_(params) {
   const KinectParams& k = params.kinect;
   if (k.width <= 0 || k.height <= 0 || k.width % kTileW != 0 || k.height % kTileH != 0)
-    throw std::invalid_argument("RgbdRenderer: size must be a positive multiple of 4x2, got " +
+    throw std::invalid_argument("RgbdRenderer: size must be a positive multiple of 4x4, got " +
                                 std::to_string(k.width) + "x" + std::to_string(k.height));
   if (!(k.min_depth_m > 0 && k.max_depth_m > k.min_depth_m))
     throw std::invalid_argument("RgbdRenderer: need 0 < min_depth_m < max_depth_m, got " +
@@ -136,13 +142,15 @@ void RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f, int t
   const float min_z = static_cast<float>(kp.min_depth_m), max_z = static_cast<float>(kp.max_depth_m);
   const Eigen::Vector3f light = Eigen::Vector3f(0.3f, 0.2f, 1.0f).normalized();
   RTCIntersectContext ctx = coherent_context();
-  alignas(32) RTCRayHit8 rh;
-  alignas(32) RTCRay8 shadow;
-  alignas(32) int valid[8];
-  alignas(32) int shadow_valid[8];
-  int index[8];
+  alignas(64) RTCRayHit16 rh;
+  // Shadow rays go as two 8-wide packets: Debian's Embree 3.13 spins in rtcOccluded16
+  // with instanced scenes on this CPU (AVX-512), while rtcIntersect16 is sound.
+  alignas(32) RTCRay8 shadow[2];
+  alignas(64) int valid[16];
+  alignas(32) int shadow_valid[2][8];
+  int index[16];
   for (int tx = 0; tx < w / kTileW; ++tx) {
-    for (int k = 0; k < 8; ++k) {
+    for (int k = 0; k < 16; ++k) {
       const int x = tx * kTileW + (k & 3), y = tile_row * kTileH + (k >> 2);
       const int idx = y * w + x;
       index[k] = idx;
@@ -154,12 +162,12 @@ void RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f, int t
       rh.hit.instID[0][k] = kInvalid;
       valid[k] = -1;
     }
-    rtcIntersect8(valid, s.top, &ctx, &rh);
-    bool any_shadow = false;
-    for (int k = 0; k < 8; ++k) {
+    rtcIntersect16(valid, s.top, &ctx, &rh);
+    bool any_shadow[2] = {false, false};
+    for (int k = 0; k < 16; ++k) {
       const int idx = index[k];
       std::uint8_t* rgb = out.rgb.data() + 3 * static_cast<std::size_t>(idx);
-      shadow_valid[k] = 0;
+      shadow_valid[k >> 3][k & 7] = 0;
       if (rh.hit.geomID[k] == kInvalid) {
         rgb[0] = rgb[1] = rgb[2] = 0;
         ideal_depth_m_[static_cast<std::size_t>(idx)] = 0.0f;
@@ -182,15 +190,19 @@ void RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f, int t
       state_[static_cast<std::size_t>(idx)] = candidate ? kCandidate : kNoDepth;
       if (candidate && kp.shadows) {
         const Eigen::Vector3f hit = f.origin_world + z * d;
-        init_ray(shadow, k, f.projector_world, hit - f.projector_world, kShadowTfar, params_.ray_mask);
-        shadow_valid[k] = -1;
-        any_shadow = true;
+        init_ray(shadow[k >> 3], k & 7, f.projector_world, hit - f.projector_world, kShadowTfar,
+                 params_.ray_mask);
+        shadow_valid[k >> 3][k & 7] = -1;
+        any_shadow[k >> 3] = true;
       }
     }
-    if (!any_shadow) continue;
-    rtcOccluded8(shadow_valid, s.top, &ctx, &shadow);
-    for (int k = 0; k < 8; ++k)
-      if (shadow_valid[k] && shadow.tfar[k] < 0.0f) state_[static_cast<std::size_t>(index[k])] = kShadowed;
+    for (int half = 0; half < 2; ++half) {
+      if (!any_shadow[half]) continue;
+      rtcOccluded8(shadow_valid[half], s.top, &ctx, &shadow[half]);
+      for (int k = 0; k < 8; ++k)
+        if (shadow_valid[half][k] && shadow[half].tfar[k] < 0.0f)
+          state_[static_cast<std::size_t>(index[8 * half + k])] = kShadowed;
+    }
   }
 }
 
@@ -301,7 +313,7 @@ void RgbdRenderer::raw_tile_row(const Scene& scene, const FrameSetup& f, int til
   alignas(32) int shadow_valid[8];
   for (int tx = 0; tx < kp.width / kTileW; ++tx) {
     for (int k = 0; k < 8; ++k) {
-      const int x = tx * kTileW + (k & 3), y = tile_row * kTileH + (k >> 2);
+      const int x = tx * kTileW + (k & 3), y = tile_row * kRawTileH + (k >> 2);
       const Eigen::Vector3f d = f.R_world_camera * Eigen::Vector3f(ray_x_[static_cast<std::size_t>(x)],
                                                                    ray_y_[static_cast<std::size_t>(y)], 1.0f);
       init_ray(rh.ray, k, f.origin_world, d, std::numeric_limits<float>::infinity(), params_.ray_mask);
@@ -337,17 +349,17 @@ RgbdRenderer::RawPacketCount RgbdRenderer::cast_raw_packets(const Scene& scene,
   f.origin_world = T_world_camera.translation().cast<float>();
   f.projector_world =
       (T_world_camera * Eigen::Vector3d(kp.projector_x_m, kp.projector_y_m, kp.projector_z_m)).cast<float>();
-  const int tile_rows = kp.height / kTileH;
+  const int tile_rows = kp.height / kRawTileH;
   std::atomic<std::size_t> camera_rays{0}, camera_hits{0}, projector_rays{0};
   auto job = [&](int chunk) {
     RawPacketCount n;
-    const int c = chunk * kTileRowsPerChunk;
-    for (int r = c; r < std::min(c + kTileRowsPerChunk, tile_rows); ++r) raw_tile_row(scene, f, r, n);
+    const int c = chunk * kRawTileRowsPerChunk;
+    for (int r = c; r < std::min(c + kRawTileRowsPerChunk, tile_rows); ++r) raw_tile_row(scene, f, r, n);
     camera_rays.fetch_add(n.camera_rays, std::memory_order_relaxed);
     camera_hits.fetch_add(n.camera_hits, std::memory_order_relaxed);
     projector_rays.fetch_add(n.projector_rays, std::memory_order_relaxed);
   };
-  pool_->run((tile_rows + kTileRowsPerChunk - 1) / kTileRowsPerChunk, job);
+  pool_->run((tile_rows + kRawTileRowsPerChunk - 1) / kRawTileRowsPerChunk, job);
   return {camera_rays.load(), camera_hits.load(), projector_rays.load()};
 }
 
