@@ -8,8 +8,8 @@
 // and the human occluding. Or, with --tum DIR, a recorded sequence in the TUM RGB-D
 // layout (object_groundtruth.txt = T_camera_object; intrinsics assumed Kinect, fx = 525
 // at 640 px, scaled to the image width); its table model is fused from the first
-// --tum-model-frames frames with their ground-truth poses (the stand-in for the
-// checkerboard training), and those frames are not scored.
+// --tum-model-frames frames nearest the table with their ground-truth poses (the stand-in
+// for the checkerboard training), and those frames are not scored.
 //
 // Every method tracks on its own: the guess for a frame is the method's previous
 // estimate moved by the camera motion (odometry; from ground truth here), frame 0 starts
@@ -39,11 +39,16 @@
 #include <string>
 #include <vector>
 
+// PCL's NDT (through Eigen's JacobiSVD) trips -Wmaybe-uninitialized depending on how
+// GCC inlines it into this file; the code is PCL's, not ours.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/gicp.h>
 #include <pcl/registration/ndt.h>
+#pragma GCC diagnostic pop
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/perception/global_registration.hpp"
@@ -245,6 +250,14 @@ Cloud::Ptr scene_cloud(const RgbdFrame& f, const Eigen::Isometry3d& T_object_cam
   return out;
 }
 
+// Elevation of the object's longitudinal axis (the lift detector's) above the horizontal,
+// signed along that axis; not LiftDetector::pitch_of, which orients the axis away from
+// the frame's origin, and the world origin is no robot: near the perpendicular it flips.
+double world_pitch(const Eigen::Isometry3d& T_world_object) {
+  const Eigen::Vector3d a = T_world_object.linear() * LiftDetectorParams{}.longitudinal_axis_object;
+  return std::atan2(a.z(), std::hypot(a.x(), a.y()));
+}
+
 struct Estimate {
   Eigen::Isometry3d T_camera_object;
   bool lost;
@@ -255,7 +268,6 @@ void run_method(const Sequence& seq, int first_scored, const std::string& name, 
                 MethodStats& st) {
   st.name = name;
   const Eigen::Isometry3d offset = pose(0.03, -0.02, 0.01, 0.02, 0.02, 0.03);
-  LiftDetector pitch;  // only for pitch_of
   Eigen::Isometry3d estimate = Eigen::Isometry3d::Identity();
   bool restart = true;
   for (std::size_t i = first_scored; i < seq.frames.size(); ++i) {
@@ -272,8 +284,8 @@ void run_method(const Sequence& seq, int first_scored, const std::string& name, 
     const Eigen::Isometry3d E = f.T_camera_object.inverse() * e.T_camera_object;
     const double et = E.translation().norm();
     const double er = Eigen::AngleAxisd(E.linear()).angle() * 180 / M_PI;
-    const double ep = pitch.pitch_of(f.T_world_camera * e.T_camera_object) -
-                      pitch.pitch_of(f.T_world_camera * f.T_camera_object);
+    const double ep = world_pitch(f.T_world_camera * e.T_camera_object) -
+                      world_pitch(f.T_world_camera * f.T_camera_object);
     const bool failed = e.lost || !(et <= 0.02 && er <= 2.0);
     if (failed) {
       ++st.failures;
@@ -340,15 +352,29 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "bench_tracking: %s\n", e.what());
       return 2;
     }
-    const Sequence& s = sequences.front();
-    first_scored = std::min<int>(tum_model_frames, s.frames.size() - 1);
+    Sequence& s = sequences.front();
+    if (tum_model_frames < 1 || tum_model_frames >= static_cast<int>(s.frames.size())) {
+      std::fprintf(stderr, "bench_tracking: --tum-model-frames must be in [1, %zu), got %d\n", s.frames.size(),
+                   tum_model_frames);
+      return 2;
+    }
+    // Training views: the K frames nearest the table (a recording starts far away, where
+    // the finest surfels are coarse), moved to the front and not scored.
+    std::stable_sort(s.frames.begin(), s.frames.end(), [](const Frame& a, const Frame& b) {
+      return a.T_camera_object.translation().norm() < b.T_camera_object.translation().norm();
+    });
+    std::stable_sort(s.frames.begin() + tum_model_frames, s.frames.end(),
+                     [](const Frame& a, const Frame& b) { return a.rgbd.stamp_s < b.rgbd.stamp_s; });
+    first_scored = tum_model_frames;
     for (int i = 0; i < first_scored; ++i) {
       const Eigen::Isometry3d T_object_camera = s.frames[i].T_camera_object.inverse();
-      SurfelInsertOptions crop;  // keep what is near the object (segmentation stand-in)
+      // Segmentation stand-in: the box around cocarry's table (object frame at the centre
+      // of the top, z up; 1.0 x 0.6 m, 0.72 m high) with 3 cm to spare, floor excluded.
+      SurfelInsertOptions crop;
       crop.crop = true;
       crop.T_box_map = Eigen::Isometry3d::Identity();
-      crop.box_min_m = Eigen::Vector3d(-1.0, -1.0, 0.02);
-      crop.box_max_m = Eigen::Vector3d(1.0, 1.0, 1.2);
+      crop.box_min_m = Eigen::Vector3d(-0.53, -0.33, -0.70);
+      crop.box_max_m = Eigen::Vector3d(0.53, 0.33, 0.03);
       model.add_frame(s.frames[i].rgbd, T_object_camera, crop);
       const CameraIntrinsics& K = s.frames[i].rgbd.intrinsics;
       for (int j = 0; j < K.width * K.height; j += 4) {
