@@ -34,6 +34,7 @@ add_library(cocarry_sim_world STATIC
   base.cpp
   table.cpp
   human.cpp
+  walking_person.cpp
   world.cpp
   arm_kinematics.cpp
 )

@@ -22,7 +22,8 @@ namespace cocarry::sim {
 
 // A convex primitive centred on its body frame's origin.
 //   box:      size_m = full extents along x, y, z
-//   cylinder: size_m = (radius, radius, length); axis along the body's z
+//   cylinder: size_m = (radius, radius, length); axis along the body's z (an elliptic
+//             cylinder when the two radii differ: semi-axes along the body's x and y)
 //   sphere:   size_m = (radius, radius, radius)
 enum class ShapeKind : std::uint8_t { box, cylinder, sphere };
 
@@ -80,10 +81,17 @@ struct TableGroundTruth {
   std::vector<BodyPart> parts;
 };
 
+// A person: the guide, or a passer-by (sim/world/walking_person.hpp).
 struct HumanGroundTruth {
+  std::string name;  // "guide" or the passer-by's name
+  // False while the person is not in the world (a passer-by before their start or after
+  // their path's end, a guide who has not arrived yet): sensors must not see them, and
+  // their parts keep their last pose.
+  bool present = true;
   // Body frame on the floor between the feet, x = facing direction.
   Eigen::Isometry3d T_world_human = Eigen::Isometry3d::Identity();
-  std::array<Eigen::Vector3d, 2> hand_world_m{};  // left, right
+  Eigen::Vector2d velocity_m_s = Eigen::Vector2d::Zero();  // of the body frame, world frame
+  std::array<Eigen::Vector3d, 2> hand_world_m{};           // left, right
   // Legs, pelvis, trunk, head and arms (shoulder to hand) as primitives; legs swing
   // while walking (the leg detector on the base laser sees them at 0.24 m height).
   std::vector<BodyPart> parts;
@@ -99,7 +107,8 @@ struct WorldGroundTruth {
   double stamp_s = 0;  // sim time
   RobotGroundTruth robot;
   TableGroundTruth table;
-  HumanGroundTruth human;
+  HumanGroundTruth human;                   // the guide
+  std::vector<HumanGroundTruth> passers_by;  // in the parcours' order (fixed count)
   std::vector<WallGroundTruth> walls;
   std::vector<ObstacleGroundTruth> obstacles;
   // Grip couplings: 0 = robot left hand, 1 = robot right hand, 2 = human left, 3 = human right.

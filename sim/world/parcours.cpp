@@ -79,6 +79,12 @@ class Node {
   double positive_or(const char* key, double fallback) const {
     return has(key) ? at(key).positive() : fallback;
   }
+  double non_negative_or(const char* key, double fallback) const {
+    if (!has(key)) return fallback;
+    const double v = at(key).number();
+    if (v < 0) fail(path_ + "." + key, "must be >= 0, got " + show(v));
+    return v;
+  }
 
  private:
   const Json& j_;
@@ -123,11 +129,41 @@ void read_walls(const Node& n, Parcours& p) {
   }
 }
 
+constexpr double kMaxWalkingSpeed_m_s = 2.5;
+
+double walking_speed(const Node& n, const char* key) {
+  const double v = n.positive_or(key, 1.0);
+  if (v > kMaxWalkingSpeed_m_s)
+    fail(n.path() + "." + key, "must be <= " + show(kMaxWalkingSpeed_m_s) + " m/s, got " + show(v));
+  return v;
+}
+
+void read_passers_by(const Node& n, Parcours& p) {
+  const std::size_t count = n.array_size();
+  for (std::size_t i = 0; i < count; ++i) {
+    const Node w = n.at(i);
+    w.expect_object({"name", "path", "speed", "start_s"});
+    PasserBy b;
+    b.name = w.has("name") ? w.at("name").string() : "passer-by " + std::to_string(i + 1);
+    const Node path = w.at("path");
+    const std::size_t m = path.array_size();
+    if (m < 2) fail(path.path(), "must have at least 2 points, got " + std::to_string(m));
+    for (std::size_t k = 0; k < m; ++k) {
+      b.path_m.push_back(path.at(k).point());
+      if (k > 0 && (b.path_m[k] - b.path_m[k - 1]).norm() < 1e-6)
+        fail(path.path() + "[" + std::to_string(k) + "]", "repeats the previous point");
+    }
+    b.speed_m_s = walking_speed(w, "speed");
+    b.start_s = w.non_negative_or("start_s", 0.0);
+    p.passers_by.push_back(std::move(b));
+  }
+}
+
 Parcours parse(const Json& root) {
   Parcours p;
   const Node n(root, "parcours");
   n.expect_object({"name", "description", "walls", "obstacles", "gates", "waypoints", "route", "goal",
-                   "table_start", "robot_start", "human_start", "human"});
+                   "table_start", "robot_start", "human_start", "human", "passers_by"});
   p.name = n.at("name").string();
   if (p.name.empty()) fail("parcours.name", "must not be empty");
   if (n.has("description")) p.description = n.at("description").string();
@@ -193,13 +229,22 @@ Parcours parse(const Json& root) {
   p.human_start = read_pose(n.at("human_start"));
   if (n.has("human")) {
     const Node h = n.at("human");
-    h.expect_object({"speed", "turn_rate_deg_s"});
+    h.expect_object({"speed", "turn_rate_deg_s", "arrive_s", "arrive_from", "arrive_speed"});
     p.human_speed_m_s = h.positive_or("speed", p.human_speed_m_s);
     if (p.human_speed_m_s > 2.0)
       fail(h.path() + ".speed", "must be <= 2 m/s, got " + show(p.human_speed_m_s));
     p.human_turn_rate_rad_s =
         h.positive_or("turn_rate_deg_s", p.human_turn_rate_rad_s / kDegToRad) * kDegToRad;
+    HumanArrival& a = p.human_arrival;
+    a.at_s = h.non_negative_or("arrive_s", 0.0);
+    if (a.at_s > 0) {
+      a.from_m = h.at("arrive_from").point();
+      a.speed_m_s = walking_speed(h, "arrive_speed");
+    } else if (h.has("arrive_from") || h.has("arrive_speed")) {
+      fail(h.path() + ".arrive_s", "must be > 0 when arrive_from or arrive_speed is given");
+    }
   }
+  if (n.has("passers_by")) read_passers_by(n.at("passers_by"), p);
 
   // Route: explicit via points, or straight through the waypoints. Start and goal are
   // always the table's start and goal positions.

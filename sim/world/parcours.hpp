@@ -60,6 +60,27 @@ struct Goal {
   double tolerance_m = 0.2;  // every leg within this distance of its goal position
 };
 
+// Someone who walks by during the trial, not part of the carry: along a polyline at a
+// constant speed from start_s on. They are in the world only while walking (they step in
+// at the first point and leave at the last), are seen by the sensors like the guide and
+// are counted in ground truth; contacts with the robot or the table are scored as
+// collisions, otherwise they collide with nothing.
+struct PasserBy {
+  std::string name;
+  std::vector<Eigen::Vector2d> path_m;  // >= 2 points, world frame
+  double speed_m_s = 1.0;
+  double start_s = 0;  // sim time of the first step
+};
+
+// The guide may arrive late (the RoboCup demo: the robot waits until its partner
+// appears): from at_s on they walk straight from from_m to their place at the table's
+// +x end, and are not in the world before at_s. at_s = 0: standing there from the start.
+struct HumanArrival {
+  double at_s = 0;
+  Eigen::Vector2d from_m = Eigen::Vector2d::Zero();
+  double speed_m_s = 1.0;
+};
+
 struct Parcours {
   std::string name;
   std::string description;
@@ -76,6 +97,8 @@ struct Parcours {
   Pose2 human_start;
   double human_speed_m_s = 0.35;                       // cruise speed of the table centre along the route
   double human_turn_rate_rad_s = 20.0 * M_PI / 180.0;  // yaw rate when turning in place
+  HumanArrival human_arrival;
+  std::vector<PasserBy> passers_by;
 };
 
 // Parses and validates; `source` names the input in error messages.

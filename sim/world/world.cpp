@@ -203,7 +203,24 @@ World::World(const Parcours& parcours, const hw::RobotDescription& robot, const 
   devices_.head_tilt = &tilt_dev_;
   devices_.base = &base_dev_;
 
-  in_contact_.assign(kBodies * (parcours.walls.size() + parcours.obstacles.size()), 0);
+  // The guide's place: in front of their end of the table, facing along it.
+  {
+    const Eigen::Vector3d hp =
+        0.5 * (table_.point_world(grasp_points_.human[0]) + table_.point_world(grasp_points_.human[1]));
+    const double yaw = table_.yaw_rad();
+    human_position_ = hp.head<2>() + 0.3 * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
+  }
+  const HumanArrival& arrival = parcours.human_arrival;
+  if (arrival.at_s > 0 && (arrival.from_m - human_position_).norm() > 1e-3) {
+    arrival_path_ = {arrival.from_m, human_position_};
+    arrival_length_m_ = path_length_m(arrival_path_);
+  }
+
+  // Contacts: every body with every wall and obstacle, then robot and table with each
+  // passer-by.
+  in_contact_.assign(kBodies * (parcours.walls.size() + parcours.obstacles.size()) +
+                         2 * parcours.passers_by.size(),
+                     0);
   collision_every_steps_ =
       std::max<std::int64_t>(1, std::llround(params.physics_rate_hz / params.collision_rate_hz));
   score_.waypoint_times_s.assign(parcours.waypoints.size(), -1.0);
@@ -238,6 +255,19 @@ void World::place_robot_at_grasp_pose() {
   }
   score_.grasp_error_m = 0.5 * ((grips_[0].anchor_table - grasp_points_.robot[0]).norm() +
                                 (grips_[1].anchor_table - grasp_points_.robot[1]).norm());
+}
+
+WalkState World::human_arrival_walk() const {
+  return walk_state(arrival_path_, parcours_.human_arrival.speed_m_s, parcours_.human_arrival.at_s, now_s());
+}
+
+bool World::human_present() const {
+  return parcours_.human_arrival.at_s <= 0 || now_s() >= parcours_.human_arrival.at_s;
+}
+
+bool World::human_arrived() const {
+  if (!human_present()) return false;
+  return arrival_path_.empty() || human_arrival_walk().finished;
 }
 
 Eigen::Isometry3d World::T_world_base() const {
@@ -339,7 +369,8 @@ void World::step() {
   // The human.
   HumanPerception in;
   in.now_s = now_s();
-  in.robot_grasped = grips_[0].attached && grips_[1].attached;
+  // A guide who has not arrived yet does not notice a grasp (nor lift).
+  in.robot_grasped = grips_[0].attached && grips_[1].attached && human_arrived();
   in.table_pitch_rad = table_.pitch_rad();
   in.table_yaw_rad = table_.yaw_rad();
   for (int h = 0; h < 2; ++h) {
@@ -395,7 +426,10 @@ void World::check_collisions() {
   // The human stands in front of their end of the table.
   const Eigen::Vector3d hp =
       0.5 * (table_.point_world(grasp_points_.human[0]) + table_.point_world(grasp_points_.human[1]));
-  if (human_.phase() != HumanPhase::done) {
+  const bool human_present = this->human_present();
+  if (!human_arrived()) {
+    if (human_present) human_position_ = human_arrival_walk().position_m;
+  } else if (human_.phase() != HumanPhase::done) {
     const double yaw = table_.yaw_rad();
     human_position_ = hp.head<2>() + 0.3 * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
   }
@@ -414,8 +448,8 @@ void World::check_collisions() {
     const double half = 0.5 * wall.thickness_m;
     record(0, segment_box_distance(robot, wall.a_m, wall.b_m) < half, "wall ", w, robot.center);
     record(1, segment_box_distance(table, wall.a_m, wall.b_m) < half, "wall ", w, table.center);
-    record(2, point_segment_distance(human_position_, wall.a_m, wall.b_m) < half + hr, "wall ", w,
-           human_position_);
+    record(2, human_present && point_segment_distance(human_position_, wall.a_m, wall.b_m) < half + hr,
+           "wall ", w, human_position_);
   }
   for (std::size_t o = 0; o < parcours_.obstacles.size(); ++o) {
     const Obstacle& ob = parcours_.obstacles[o];
@@ -423,7 +457,19 @@ void World::check_collisions() {
            robot.center);
     record(1, point_box_distance(table, to_box(table, ob.center_m)) < ob.radius_m, "obstacle ", o,
            table.center);
-    record(2, (human_position_ - ob.center_m).norm() < ob.radius_m + hr, "obstacle ", o, human_position_);
+    record(2, human_present && (human_position_ - ob.center_m).norm() < ob.radius_m + hr, "obstacle ", o,
+           human_position_);
+  }
+  // Passers-by walk through walls and obstacles (their paths are scripted) but their
+  // contacts with the robot and the table count.
+  for (std::size_t i = 0; i < parcours_.passers_by.size(); ++i) {
+    const PasserBy& b = parcours_.passers_by[i];
+    const WalkState w = walk_state(b.path_m, b.speed_m_s, b.start_s, now_s());
+    const bool present = w.started && !w.finished;
+    record(0, present && point_box_distance(robot, to_box(robot, w.position_m)) < hr, "passer-by ", i,
+           robot.center);
+    record(1, present && point_box_distance(table, to_box(table, w.position_m)) < hr, "passer-by ", i,
+           table.center);
   }
 }
 
@@ -544,44 +590,44 @@ void World::fill_ground_truth(WorldGroundTruth& out) const {
         t.T_world_table * Eigen::Translation3d(f.x(), f.y(), -0.5 * (tp.height_m + tp.top_thickness_m));
   }
 
-  // Human: standing in front of their end, facing along the table; legs swing with the walk.
+  // The guide: standing in front of their end, facing along the table (or walking there);
+  // legs swing with the walk.
   HumanGroundTruth& h = out.human;
-  const double yaw = table_.yaw_rad();
-  h.T_world_human = Eigen::Isometry3d::Identity();
-  h.T_world_human.translation() = Eigen::Vector3d(human_position_.x(), human_position_.y(), 0.0);
-  h.T_world_human.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  for (int i = 0; i < 2; ++i) h.hand_world_m[i] = table_.point_world(grasp_points_.human[i]);
-  h.parts.resize(7);
-  const double stride = 0.15 * std::sin(human_.distance_walked_m() / 0.6 * M_PI);
-  auto part = [&](int i, const char* name, Shape shape, const Eigen::Isometry3d& T_human_part) {
-    h.parts[i].name = name;
-    h.parts[i].shape = shape;
-    h.parts[i].rgb = i < 2 ? Rgb{40, 40, 90} : Rgb{200, 60, 60};
-    h.parts[i].T_world_part = h.T_world_human * T_human_part;
-  };
-  auto at = [](double x, double y, double z) {
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.translation() = Eigen::Vector3d(x, y, z);
-    return T;
-  };
-  part(0, "human_left_leg", {ShapeKind::cylinder, {0.07, 0.07, 0.85}}, at(stride, 0.1, 0.425));
-  part(1, "human_right_leg", {ShapeKind::cylinder, {0.07, 0.07, 0.85}}, at(-stride, -0.1, 0.425));
-  part(2, "human_trunk", {ShapeKind::box, {0.22, 0.4, 0.6}}, at(0, 0, 1.15));
-  part(3, "human_head", {ShapeKind::sphere, {0.11, 0.11, 0.11}}, at(0, 0, 1.6));
-  // Arms: one cylinder each from the shoulder to the hand on the table.
-  for (int i = 0; i < 2; ++i) {
-    const Eigen::Vector3d shoulder = h.T_world_human * Eigen::Vector3d(0, i == 0 ? 0.22 : -0.22, 1.4);
-    const Eigen::Vector3d d = h.hand_world_m[i] - shoulder;
-    const double len = std::max(d.norm(), 1e-3);
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), d / len).toRotationMatrix();
-    T.translation() = shoulder + 0.5 * d;
-    h.parts[4 + i].name = i == 0 ? "human_left_arm" : "human_right_arm";
-    h.parts[4 + i].shape = {ShapeKind::cylinder, {0.045, 0.045, len}};
-    h.parts[4 + i].rgb = {200, 60, 60};
-    h.parts[4 + i].T_world_part = T;
+  if (h.name != "guide") h.name = "guide";
+  h.present = human_present();
+  h.velocity_m_s.setZero();
+  Eigen::Isometry3d T_world_guide = Eigen::Isometry3d::Identity();
+  if (human_arrived()) {
+    T_world_guide.translation() = Eigen::Vector3d(human_position_.x(), human_position_.y(), 0.0);
+    T_world_guide.linear() = Eigen::AngleAxisd(table_.yaw_rad(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    if (human_.phase() == HumanPhase::walk)
+      h.velocity_m_s = 0.5 * (table_.point_velocity(grasp_points_.human[0]) +
+                              table_.point_velocity(grasp_points_.human[1]))
+                                 .head<2>();
+    std::array<Eigen::Vector3d, 2> hands;
+    for (int i = 0; i < 2; ++i) hands[i] = table_.point_world(grasp_points_.human[i]);
+    fill_person_body(T_world_guide, arrival_length_m_ + human_.distance_walked_m(), &hands, h);
+  } else {
+    const WalkState w = human_arrival_walk();
+    T_world_guide.translation() = Eigen::Vector3d(w.position_m.x(), w.position_m.y(), 0.0);
+    T_world_guide.linear() = Eigen::AngleAxisd(w.heading_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    if (h.present) h.velocity_m_s = w.velocity_m_s;
+    fill_person_body(T_world_guide, w.distance_m, nullptr, h);
   }
-  part(6, "human_pelvis", {ShapeKind::box, {0.2, 0.35, 0.15}}, at(0, 0, 0.9));
+
+  out.passers_by.resize(parcours_.passers_by.size());
+  for (std::size_t i = 0; i < parcours_.passers_by.size(); ++i) {
+    const PasserBy& b = parcours_.passers_by[i];
+    const WalkState w = walk_state(b.path_m, b.speed_m_s, b.start_s, now_s());
+    HumanGroundTruth& g = out.passers_by[i];
+    if (g.name != b.name) g.name = b.name;
+    g.present = w.started && !w.finished;
+    g.velocity_m_s = w.velocity_m_s;
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(w.position_m.x(), w.position_m.y(), 0.0);
+    T.linear() = Eigen::AngleAxisd(w.heading_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    fill_person_body(T, w.distance_m, nullptr, g);
+  }
 
   for (int g = 0; g < 4; ++g) out.grips[g] = {grips_[g].force_on_table_n, grips_[g].attached};
 }

@@ -27,6 +27,7 @@
 #include "sim/world/servo.hpp"
 #include "sim/world/sim_clock.hpp"
 #include "sim/world/table.hpp"
+#include "sim/world/walking_person.hpp"
 
 namespace cocarry::sim {
 
@@ -47,7 +48,7 @@ struct WorldParams {
   double grasp_capture_m = 0.06;  // a closing hand grasps the table edge within this distance
   double trunk_speed_m_s = 0.1;
   double collision_rate_hz = 100.0;
-  double human_radius_m = 0.25;  // footprint of the human for collisions
+  double human_radius_m = 0.25;  // footprint of the guide and of each passer-by for collisions
 
   static std::array<ServoParams, kArmDof> default_arm_servos();
   void validate() const;  // throws std::invalid_argument naming the bad field
@@ -165,6 +166,9 @@ class World {
   const PositionJointSim& trunk() const { return trunk_; }
   double gripper_opening(Side side) const { return gripper_opening_[static_cast<int>(side)]; }
   int collision_count() const { return static_cast<int>(score_.collisions.size()); }
+  // The guide is in the world (see HumanArrival) / has reached their place at the table.
+  bool human_present() const;
+  bool human_arrived() const;
 
  private:
   friend class SimArmServos;
@@ -182,6 +186,7 @@ class World {
   void check_collisions();
   void update_score();
   void place_robot_at_grasp_pose();
+  WalkState human_arrival_walk() const;
 
   Parcours parcours_;
   hw::RobotDescription robot_;
@@ -212,6 +217,8 @@ class World {
   std::vector<std::uint8_t> in_contact_;
   std::int64_t collision_every_steps_ = 10;
   Eigen::Vector2d human_position_ = Eigen::Vector2d::Zero();
+  std::vector<Eigen::Vector2d> arrival_path_;  // the guide's walk to the table (if arriving late)
+  double arrival_length_m_ = 0;
 
   WorldScore score_;
   std::size_t next_waypoint_ = 0;

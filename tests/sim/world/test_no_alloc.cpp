@@ -29,7 +29,12 @@ TEST(WorldStep, DoesNotAllocate) {
   const hw::RobotDescription robot = hw::load_default_robot();
   WorldParams params;
   params.start_grasped = true;
-  World world(load_builtin_parcours("parcours2"), robot, params);
+  Parcours parcours = load_builtin_parcours("parcours2");
+  PasserBy passer;  // walking while the steps are counted
+  passer.name = "walker with a name longer than the small-string buffer";
+  passer.path_m = {{-3.0, 3.0}, {6.0, 3.0}, {6.0, -3.0}};
+  parcours.passers_by.push_back(passer);
+  World world(parcours, robot, params);
   WorldGroundTruth truth;
   world.fill_ground_truth(truth);  // sizes the buffers
   world.step_for(1.0);

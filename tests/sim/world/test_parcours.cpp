@@ -135,6 +135,53 @@ TEST(Parcours, RejectsBadFilesNamingTheField) {
   EXPECT_THROW(builtin_parcours_json("parcours9"), ParcoursError);
 }
 
+TEST(Parcours, PassersByAndALateGuideAreReadAndValidated) {
+  json j = minimal();
+  j["passers_by"] = json::parse(R"([{"name": "walker", "path": [[0, -3], [0, 3], [2, 3]], "speed": 1.2,
+                                      "start_s": 4}, {"path": [[5, 0], [-5, 0]]}])");
+  j["human"] = json::parse(R"({"arrive_s": 6, "arrive_from": [2, 2.5]})");
+  const Parcours p = parse_parcours(j.dump());
+  ASSERT_EQ(p.passers_by.size(), 2u);
+  EXPECT_EQ(p.passers_by[0].name, "walker");
+  EXPECT_EQ(p.passers_by[0].path_m.size(), 3u);
+  EXPECT_DOUBLE_EQ(p.passers_by[0].speed_m_s, 1.2);
+  EXPECT_DOUBLE_EQ(p.passers_by[0].start_s, 4.0);
+  EXPECT_EQ(p.passers_by[1].name, "passer-by 2");
+  EXPECT_DOUBLE_EQ(p.passers_by[1].speed_m_s, 1.0);
+  EXPECT_DOUBLE_EQ(p.passers_by[1].start_s, 0.0);
+  EXPECT_DOUBLE_EQ(p.human_arrival.at_s, 6.0);
+  EXPECT_EQ(p.human_arrival.from_m, Eigen::Vector2d(2, 2.5));
+  EXPECT_DOUBLE_EQ(p.human_arrival.speed_m_s, 1.0);
+  EXPECT_DOUBLE_EQ(parse_parcours(minimal().dump()).human_arrival.at_s, 0.0);
+
+  auto with_passer = [](const char* passer) {
+    json k = minimal();
+    k["passers_by"] = json::array({json::parse(passer)});
+    return k;
+  };
+  expect_error(with_passer(R"({"path": [[0, 0]]})"), "parcours.passers_by[0].path: must have at least 2 points");
+  expect_error(with_passer(R"({"path": [[0, 0], [0, 0]]})"), "parcours.passers_by[0].path[1]: repeats the previous point");
+  expect_error(with_passer(R"({"path": [[0, 0], [1, 0]], "speed": -1})"),
+               "parcours.passers_by[0].speed: must be > 0, got -1");
+  expect_error(with_passer(R"({"path": [[0, 0], [1, 0]], "speed": 7})"),
+               "parcours.passers_by[0].speed: must be <= 2.5 m/s, got 7");
+  expect_error(with_passer(R"({"path": [[0, 0], [1, 0]], "start_s": -2})"),
+               "parcours.passers_by[0].start_s: must be >= 0, got -2");
+  expect_error(with_passer(R"({"path": [[0, 0], [1, 0]], "stat_s": 2})"), "parcours.passers_by[0].stat_s: unknown field");
+  expect_error(with_passer(R"({"speed": 1})"), "parcours.passers_by[0].path: missing required field");
+  j = minimal();
+  j["passers_by"] = {{"path", {{0, 0}, {1, 0}}}};
+  expect_error(j, "parcours.passers_by: must be an array");
+
+  j = minimal();
+  j["human"] = json::parse(R"({"arrive_s": 3})");
+  expect_error(j, "parcours.human.arrive_from: missing required field");
+  j["human"] = json::parse(R"({"arrive_from": [1, 1]})");
+  expect_error(j, "parcours.human.arrive_s: must be > 0 when arrive_from");
+  j["human"] = json::parse(R"({"arrive_s": -1, "arrive_from": [1, 1]})");
+  expect_error(j, "parcours.human.arrive_s: must be >= 0, got -1");
+}
+
 TEST(Parcours, LegPositionsFollowTheTablePose) {
   const auto legs = table_leg_positions({1.0, 2.0, M_PI / 2}, 1.0, 0.6, 0.05);
   // Leg 0 is at (-x, -y) in the table frame: (-0.45, -0.25) rotated by 90 degrees.

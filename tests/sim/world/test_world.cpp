@@ -292,5 +292,68 @@ TEST(World, GroundTruthDescribesEveryVisibleBody) {
   EXPECT_EQ(first, gt.robot.links[3].T_world_part.matrix());
 }
 
+TEST(World, PassersByWalkTheirPathAndTouchingTheRobotCountsAsACollision) {
+  Parcours parcours = load_builtin_parcours("parcours1");
+  PasserBy b;
+  b.name = "careless";
+  b.path_m = {{-2.75, -2.0}, {-2.75, 2.0}, {-1.0, 2.0}};  // straight through the robot, then aside
+  b.speed_m_s = 1.0;
+  b.start_s = 0.5;
+  parcours.passers_by.push_back(b);
+  World world(parcours, robot(), WorldParams{});
+  WorldGroundTruth gt;
+  world.fill_ground_truth(gt);
+  ASSERT_EQ(gt.passers_by.size(), 1u);
+  EXPECT_FALSE(gt.passers_by[0].present);
+  EXPECT_EQ(gt.passers_by[0].parts.size(), gt.human.parts.size()) << "the same body as the guide";
+  world.step_for(1.5);  // 1 m walked
+  world.fill_ground_truth(gt);
+  ASSERT_TRUE(gt.passers_by[0].present);
+  EXPECT_NEAR(gt.passers_by[0].T_world_human.translation().y(), -1.0, 1e-2);
+  EXPECT_NEAR(gt.passers_by[0].velocity_m_s.y(), 1.0, 1e-9);
+  world.step_for(4.5);  // through the robot and off along the second leg of the path
+  world.fill_ground_truth(gt);
+  EXPECT_NEAR(gt.passers_by[0].T_world_human.translation().x(), -2.75 + 1.5, 2e-2);
+  ASSERT_EQ(world.collision_count(), 1);
+  const CollisionEvent& e = world.score().collisions.front();
+  EXPECT_EQ(e.body, "robot");
+  EXPECT_EQ(e.other, "passer-by 0");
+  // They walked into the robot's 0.45 m wide base (+ their 0.25 m radius) at about y = -0.475.
+  EXPECT_NEAR(e.time_s, 0.5 + 2.0 - 0.475, 0.05);
+  world.step_for(2.0);
+  world.fill_ground_truth(gt);
+  EXPECT_FALSE(gt.passers_by[0].present) << "left at the end of the path";
+}
+
+TEST(World, AGuideArrivingLateIsAbsentThenWalksToTheTableAndOnlyThenLifts) {
+  Parcours parcours = load_builtin_parcours("parcours1");
+  parcours.human_arrival = {2.0, {2.0, 3.0}, 1.0};
+  WorldParams params;
+  params.start_grasped = true;  // the robot holds the table before the guide is there
+  World world(parcours, robot(), params);
+  WorldGroundTruth gt;
+  world.fill_ground_truth(gt);
+  EXPECT_FALSE(gt.human.present);
+  EXPECT_FALSE(world.human_arrived());
+  world.step_for(2.5);
+  world.fill_ground_truth(gt);
+  EXPECT_TRUE(gt.human.present);
+  EXPECT_FALSE(world.human_arrived());
+  const Eigen::Vector2d walking = gt.human.T_world_human.translation().head<2>();
+  EXPECT_NEAR((walking - Eigen::Vector2d(2.0, 3.0)).norm(), 0.5, 0.02);
+  EXPECT_NEAR(gt.human.velocity_m_s.norm(), 1.0, 1e-9);
+  EXPECT_EQ(world.human().phase(), HumanPhase::wait_for_grasp) << "no lifting before arrival";
+  // The place at the table: 0.3 m beyond their grasp points (0.46 m from the centre).
+  const double walk_s = (Eigen::Vector2d(2.0, 3.0) - Eigen::Vector2d(0.76, 0.0)).norm();
+  world.step_for(walk_s - 0.5 + 0.1);
+  EXPECT_TRUE(world.human_arrived());
+  world.fill_ground_truth(gt);
+  EXPECT_NEAR((gt.human.T_world_human.translation().head<2>() - Eigen::Vector2d(0.76, 0.0)).norm(), 0.0, 0.02);
+  // Now they notice the grasp and lift.
+  world.step_for(2.0);
+  EXPECT_EQ(world.human().phase(), HumanPhase::lift);
+  EXPECT_TRUE(world.score().collisions.empty());
+}
+
 }  // namespace
 }  // namespace cocarry::sim
