@@ -10,19 +10,26 @@ namespace {
 
 Rgb8 to_rgb8(const Rgb& c) { return {c[0], c[1], c[2]}; }
 
-bool contains(const BodyPart& part, const Eigen::Vector3d& p_world, double margin_m) {
+}  // namespace
+
+bool part_contains(const BodyPart& part, const Eigen::Vector3d& p_world, double margin_m) {
   const Eigen::Vector3d p = part.T_world_part.inverse() * p_world;
   const Eigen::Vector3d& s = part.shape.size_m;
   switch (part.shape.kind) {
     case ShapeKind::box:
       return (p.cwiseAbs().array() <= (0.5 * s).array() + margin_m).all();
-    case ShapeKind::cylinder:
-      return p.head<2>().norm() <= s.x() + margin_m && std::abs(p.z()) <= 0.5 * s.z() + margin_m;
+    case ShapeKind::cylinder: {
+      // Inflating the semi-axes by the margin is close enough for an ellipse this round.
+      const double u = p.x() / (s.x() + margin_m), v = p.y() / (s.y() + margin_m);
+      return u * u + v * v <= 1.0 && std::abs(p.z()) <= 0.5 * s.z() + margin_m;
+    }
     case ShapeKind::sphere:
       return p.norm() <= s.x() + margin_m;
   }
   return false;
 }
+
+namespace {
 
 void check_layout(const char* what, std::size_t built, std::size_t given) {
   if (built != given)
@@ -40,6 +47,8 @@ Mesh shape_mesh(const Shape& shape, Rgb8 color) {
     case ShapeKind::cylinder: {
       Mesh m = make_cylinder(s.x(), s.z(), 16, color);
       m.transform(Eigen::Isometry3f(Eigen::Translation3f(0, 0, -0.5f * s.z())));
+      if (s.y() != s.x())  // elliptic
+        for (Eigen::Vector3f& v : m.vertices_m) v.y() *= s.y() / s.x();
       return m;
     }
     case ShapeKind::sphere:
@@ -55,6 +64,7 @@ WorldScene::WorldScene(const WorldGroundTruth& gt, const WorldSceneParams& param
   box.extend(gt.robot.T_world_base.translation().head<2>());
   box.extend(gt.table.T_world_table.translation().head<2>());
   box.extend(gt.human.T_world_human.translation().head<2>());
+  for (const auto& p : gt.passers_by) box.extend(p.T_world_human.translation().head<2>());
   for (const auto& w : gt.walls) {
     box.extend(w.a_m);
     box.extend(w.b_m);
@@ -90,8 +100,16 @@ WorldScene::WorldScene(const WorldGroundTruth& gt, const WorldSceneParams& param
     }
     table_bodies_.push_back(scene_.add_body(mesh, part.T_world_part));
   }
-  for (const auto& part : gt.human.parts)
-    human_bodies_.push_back(scene_.add_body(shape_mesh(part.shape, to_rgb8(part.rgb)), part.T_world_part));
+  auto add_person = [&](const HumanGroundTruth& person, std::vector<BodyId>& bodies) {
+    for (const auto& part : person.parts) {
+      const BodyId id = scene_.add_body(shape_mesh(part.shape, to_rgb8(part.rgb)), part.T_world_part);
+      scene_.set_body_visible(id, person.present);
+      bodies.push_back(id);
+    }
+  };
+  add_person(gt.human, human_bodies_);
+  passer_bodies_.resize(gt.passers_by.size());
+  for (std::size_t i = 0; i < gt.passers_by.size(); ++i) add_person(gt.passers_by[i], passer_bodies_[i]);
   const Eigen::Vector3d base_laser = gt.robot.T_world_base_laser.translation();
   const Eigen::Vector3d chest_laser = gt.robot.T_world_chest_laser.translation();
   const Eigen::Vector3d camera = gt.robot.T_world_camera.translation();
@@ -101,9 +119,9 @@ WorldScene::WorldScene(const WorldGroundTruth& gt, const WorldSceneParams& param
       continue;
     }
     std::uint32_t mask = kRayMaskAll;
-    if (contains(part, base_laser, params.self_margin_m)) mask &= ~kRayMaskBaseLaser;
-    if (contains(part, chest_laser, params.self_margin_m)) mask &= ~kRayMaskChestLaser;
-    if (contains(part, camera, params.self_margin_m)) mask &= ~kRayMaskCamera;
+    if (part_contains(part, base_laser, params.self_margin_m)) mask &= ~kRayMaskBaseLaser;
+    if (part_contains(part, chest_laser, params.self_margin_m)) mask &= ~kRayMaskChestLaser;
+    if (part_contains(part, camera, params.self_margin_m)) mask &= ~kRayMaskCamera;
     const BodyId id = scene_.add_body(shape_mesh(part.shape, to_rgb8(part.rgb)), part.T_world_part);
     scene_.set_body_mask(id, mask);
     robot_bodies_.push_back(id);
@@ -117,8 +135,16 @@ void WorldScene::update(const WorldGroundTruth& gt) {
   check_layout("robot", robot_bodies_.size(), gt.robot.links.size());
   for (std::size_t i = 0; i < table_bodies_.size(); ++i)
     scene_.set_body_pose(table_bodies_[i], gt.table.parts[i].T_world_part);
-  for (std::size_t i = 0; i < human_bodies_.size(); ++i)
-    scene_.set_body_pose(human_bodies_[i], gt.human.parts[i].T_world_part);
+  check_layout("passers_by", passer_bodies_.size(), gt.passers_by.size());
+  auto move_person = [&](const HumanGroundTruth& person, const std::vector<BodyId>& bodies) {
+    check_layout(person.name.c_str(), bodies.size(), person.parts.size());
+    for (std::size_t i = 0; i < bodies.size(); ++i) {
+      scene_.set_body_visible(bodies[i], person.present);
+      scene_.set_body_pose(bodies[i], person.parts[i].T_world_part);
+    }
+  };
+  move_person(gt.human, human_bodies_);
+  for (std::size_t i = 0; i < passer_bodies_.size(); ++i) move_person(gt.passers_by[i], passer_bodies_[i]);
   for (std::size_t i = 0; i < robot_bodies_.size(); ++i)
     if (robot_bodies_[i] >= 0) scene_.set_body_pose(robot_bodies_[i], gt.robot.links[i].T_world_part);
   scene_.commit();

@@ -1,7 +1,8 @@
 #pragma once
 // The sensors' view of the simulated world: builds a Scene from the world's ground
 // truth layout (floor, walls, obstacles and the checkerboard marker as static geometry;
-// table, person and robot links as bodies) and moves the bodies from the ground truth
+// table, guide, passers-by and robot links as bodies; people who are not present are
+// hidden) and moves the bodies from the ground truth
 // of each step. Ground truth feeds the renderer only; frames carry no pose.
 
 #include <cstdint>
@@ -53,14 +54,19 @@ class WorldScene {
   const Scene& scene() const { return scene_; }
   int robot_body_count() const { return static_cast<int>(robot_bodies_.size()); }
   int human_body_count() const { return static_cast<int>(human_bodies_.size()); }
+  int passer_by_count() const { return static_cast<int>(passer_bodies_.size()); }
   int table_body_count() const { return static_cast<int>(table_bodies_.size()); }
 
  private:
   Scene scene_;
   WorldSceneParams params_;
   std::vector<BodyId> table_bodies_, human_bodies_;
+  std::vector<std::vector<BodyId>> passer_bodies_;  // per passer-by, its parts
   std::vector<BodyId> robot_bodies_;  // -1 for skipped links
 };
+
+// Whether a ground-truth primitive, inflated by margin_m, contains a world point.
+bool part_contains(const BodyPart& part, const Eigen::Vector3d& p_world, double margin_m);
 
 // Mesh of one ground-truth primitive, centred on its frame like the primitive.
 Mesh shape_mesh(const Shape& shape, Rgb8 color);

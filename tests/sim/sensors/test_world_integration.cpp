@@ -80,3 +80,82 @@ TEST(WorldIntegration, CameraSeesTheTableAndLasersSeeTheWorld) {
 
 }  // namespace
 }  // namespace cocarry::sim
+
+namespace cocarry::sim {
+namespace {
+
+// Base-laser returns within radius_m of a floor point.
+int returns_near(const LaserScan& scan, const Eigen::Isometry3d& T_world_laser, const Eigen::Vector2d& p,
+                 double radius_m) {
+  int n = 0;
+  for (std::size_t b = 0; b < scan.ranges_m.size(); ++b) {
+    const double r = scan.ranges_m[b];
+    if (!std::isfinite(r)) continue;
+    const double a = scan.angle_min_rad + static_cast<double>(b) * scan.angle_increment_rad;
+    const Eigen::Vector3d q = T_world_laser * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.0);
+    n += (q.head<2>() - p).norm() < radius_m;
+  }
+  return n;
+}
+
+TEST(WorldIntegration, PassersByAreRenderedOnlyWhileTheyWalk) {
+  Parcours parcours = load_builtin_parcours("parcours1");
+  // Across the robot's view, 1.3 m in front of its base laser, from 1 s to 7.6 s.
+  PasserBy b;
+  b.name = "walker";
+  b.path_m = {{-1.2, -2.0}, {-1.2, 4.6}};
+  b.start_s = 1.0;
+  parcours.passers_by.push_back(b);
+  World world(parcours, hw::load_default_robot(), WorldParams{});
+  WorldGroundTruth gt;
+  world.fill_ground_truth(gt);
+  ASSERT_EQ(gt.passers_by.size(), 1u);
+  WorldScene scene(gt);
+  EXPECT_EQ(scene.passer_by_count(), 1);
+  LaserParams lp = sick_s300_params();
+  lp.noise = false;
+  LaserRenderer base_laser(lp);
+  LaserRenderer chest_laser([] {
+    LaserParams p = chest_laser_params();
+    p.noise = false;
+    return p;
+  }());
+  LaserScan scan, chest;
+  auto look = [&](double t_s, const Eigen::Vector2d& where) {
+    world.step_for(t_s - world.now_s());
+    world.fill_ground_truth(gt);
+    scene.update(gt);
+    base_laser.render(scene.scene(), gt.robot.T_world_base_laser, gt.stamp_s, 0, scan);
+    chest_laser.render(scene.scene(), gt.robot.T_world_chest_laser, gt.stamp_s, 0, chest);
+    return std::pair{returns_near(scan, gt.robot.T_world_base_laser, where, 0.3),
+                     returns_near(chest, gt.robot.T_world_chest_laser, where, 0.35)};
+  };
+  // Before their start nobody stands at the path's start (nor on it).
+  auto [legs, trunk] = look(0.5, {-1.2, 0.0});
+  EXPECT_FALSE(gt.passers_by[0].present);
+  EXPECT_EQ(legs, 0);
+  EXPECT_EQ(trunk, 0);
+  // Walking: at (-1.2, 0) at t = 3 s, both legs and the trunk in view.
+  std::tie(legs, trunk) = look(3.0, {-1.2, 0.0});
+  ASSERT_TRUE(gt.passers_by[0].present);
+  EXPECT_EQ(gt.passers_by[0].name, "walker");
+  EXPECT_NEAR(gt.passers_by[0].T_world_human.translation().y(), 0.0, 1e-6);
+  EXPECT_NEAR(gt.passers_by[0].velocity_m_s.y(), 1.0, 1e-9);
+  EXPECT_GE(legs, 8) << "two legs of 0.14 m at 1.45 m span about 10 beams of 0.5 deg";
+  EXPECT_GE(trunk, 20);
+  // The legs swing: their fore-aft offset changes as they walk.
+  const double swing = gt.passers_by[0].parts[0].T_world_part.translation().y() -
+                       gt.passers_by[0].parts[1].T_world_part.translation().y();
+  look(3.3, {-1.2, 0.3});
+  const double swing_later = gt.passers_by[0].parts[0].T_world_part.translation().y() -
+                             gt.passers_by[0].parts[1].T_world_part.translation().y();
+  EXPECT_GT(std::abs(swing - swing_later), 0.05);
+  // Gone after the end of the path.
+  std::tie(legs, trunk) = look(8.0, {-1.2, 0.0});
+  EXPECT_FALSE(gt.passers_by[0].present);
+  EXPECT_EQ(legs, 0);
+  EXPECT_TRUE(world.score().collisions.empty()) << "the passer-by kept clear of robot and table";
+}
+
+}  // namespace
+}  // namespace cocarry::sim
