@@ -62,12 +62,19 @@ struct TrunkClassifierParams {
   double max_range_m = 6.0;
   double min_width_m = 0.20;  // corrected width of a torso seen from any side
   double max_width_m = 0.65;
-  double max_depth_extent_m = 0.25;  // a torso seen obliquely
+  // A torso seen obliquely from nearby, with an arm on each side: up to ~0.4 m deep.
+  double max_depth_extent_m = 0.4;
   int radius_check_min_points = 6;
   double min_radius_m = 0.08;
   double max_radius_m = 0.70;  // a flat wall piece fits a much larger circle
   int convexity_check_min_points = 6;
-  double min_convexity_ratio = 0.03;  // an ellipse seen broadside bulges less
+  // Not "convex" as for legs: a person whose hands are in front of or behind them (holding
+  // the table behind their back while leading it) shows the arms nearer than the chest or
+  // back at the chest laser's height, slightly concave (rendered scans: down to -0.14 x
+  // width). Flat walls still fail the circle-fit radius, but some wall corners now pass
+  // (bench_people, synthetic scans: 4 % of wall segments, was 0.25 %); acceptable because
+  // a lone trunk never starts a track.
+  double min_convexity_ratio = -0.15;
   double min_foreground_jump_m = 0.05;
   double center_offset_m = 0.08;  // pi/4 of a torso's half depth (~0.1 m)
 };

@@ -58,6 +58,11 @@ PersonTracker::PersonTracker(const PersonTrackerParams& p) : params_(p) {
   require(p.max_unseen_legs_confirmed_s > 0, "max_unseen_legs_confirmed_s", p.max_unseen_legs_confirmed_s,
           "> 0");
   require(p.tentative_max_unseen_s > 0, "tentative_max_unseen_s", p.tentative_max_unseen_s, "> 0");
+  require(p.max_occluded_s > 0, "max_occluded_s", p.max_occluded_s, "> 0");
+  require(p.occlusion_margin_m >= 0, "occlusion_margin_m", p.occlusion_margin_m, ">= 0");
+  require(p.occlusion_half_width_m > 0, "occlusion_half_width_m", p.occlusion_half_width_m, "> 0");
+  require(p.occlusion_fraction > 0 && p.occlusion_fraction <= 1, "occlusion_fraction", p.occlusion_fraction,
+          "in (0, 1]");
   require(p.merge_distance_m >= 0, "merge_distance_m", p.merge_distance_m, ">= 0");
   require(p.max_tracks >= 1, "max_tracks", p.max_tracks, ">= 1");
   require(p.max_detections >= 1, "max_detections", p.max_detections, ">= 1");
@@ -289,10 +294,35 @@ void PersonTracker::prune(double stamp_s) {
     }
   std::erase_if(tracks_, [&](const PersonTrack& t) {
     const double unseen = stamp_s - t.last_seen_s;
-    return unseen > (t.confirmed ? params_.max_unseen_s : params_.tentative_max_unseen_s) ||
+    const double max_unseen = !t.confirmed ? params_.tentative_max_unseen_s
+                              : t.occluded ? std::max(params_.max_occluded_s, params_.max_unseen_s)
+                                           : params_.max_unseen_s;
+    return unseen > max_unseen ||
            stamp_s - t.last_leg_seen_s >
                (t.confirmed ? params_.max_unseen_legs_confirmed_s : params_.max_unseen_legs_s);
   });
+}
+
+bool PersonTracker::occluded(const Eigen::Vector2d& p_odom, const LaserScan& scan,
+                             const Transform2& T_laser_odom) const {
+  const Eigen::Vector2d p = T_laser_odom * p_odom;
+  const double range = p.norm();
+  const int n = static_cast<int>(scan.ranges_m.size());
+  if (range < 1e-3 || n == 0 || scan.angle_increment_rad == 0) return false;
+  const double angle = std::atan2(p.y(), p.x());
+  const double half = std::atan2(params_.occlusion_half_width_m, range);
+  const double a = (angle - half - scan.angle_min_rad) / scan.angle_increment_rad;
+  const double b = (angle + half - scan.angle_min_rad) / scan.angle_increment_rad;
+  const int first = std::max(0, static_cast<int>(std::ceil(std::min(a, b))));
+  const int last = std::min(n - 1, static_cast<int>(std::floor(std::max(a, b))));
+  int beams = 0, nearer = 0;
+  for (int i = first; i <= last; ++i) {
+    ++beams;
+    const double r = scan.ranges_m[i];
+    nearer += std::isfinite(r) && r < range - params_.occlusion_margin_m;
+  }
+  // Outside the field of view nothing hides it: it has left.
+  return beams > 0 && nearer >= params_.occlusion_fraction * beams;
 }
 
 void PersonTracker::update(const PeopleInput& in, PeopleOutput& out) {
@@ -342,6 +372,13 @@ void PersonTracker::update(const PeopleInput& in, PeopleOutput& out) {
   associate_trunks(stamp_s);
   associate_legs(stamp_s);
   start_tracks(stamp_s);
+  if (in.base_scan) {
+    const Transform2 T_laser_odom = (T_odom_base * in.T_base_base_laser).inverse();
+    for (std::size_t i = 0; i < tracks_.size(); ++i)
+      tracks_[i].occluded = !track_updated_[i] && occluded(tracks_[i].position_m, *in.base_scan, T_laser_odom);
+  } else {
+    for (std::size_t i = 0; i < tracks_.size(); ++i) tracks_[i].occluded = tracks_[i].occluded && !track_updated_[i];
+  }
   prune(stamp_s);
 
   out.stamp_s = stamp_s;

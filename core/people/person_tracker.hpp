@@ -21,7 +21,9 @@
 //      sooner), when it duplicates an older one, or when no leg was associated for
 //      max_unseen_legs_s (tentative) / max_unseen_legs_confirmed_s (confirmed): a trunk
 //      alone, e.g. a tall pillar, does not make a person, but it carries a confirmed
-//      person whose legs hide briefly behind a table leg.
+//      person whose legs hide briefly behind a table leg. A confirmed hypothesis hidden
+//      behind something nearer in the base scan (occluded) coasts longer, max_occluded_s:
+//      a passer-by walking behind the partner reappears under the same id.
 // No allocation in steady state: all buffers are reserved at construction.
 
 #include <Eigen/Core>
@@ -69,6 +71,14 @@ struct PersonTrackerParams {
   double max_unseen_legs_s = 1.0;   // tentative, no leg for this long: deleted
   double max_unseen_legs_confirmed_s = 2.0;
   double tentative_max_unseen_s = 0.2;
+  // A confirmed hypothesis that went unseen because something nearer hides it in the base
+  // scan (someone walking behind another person or a pillar: at least occlusion_fraction
+  // of the beams within occlusion_half_width_m of it return occlusion_margin_m nearer)
+  // coasts up to max_occluded_s instead of max_unseen_s.
+  double max_occluded_s = 1.5;
+  double occlusion_margin_m = 0.3;
+  double occlusion_half_width_m = 0.15;
+  double occlusion_fraction = 0.5;
   double merge_distance_m = 0.25;  // two hypotheses closer than this are one person
   // A new hypothesis needs this much room from existing ones (else its legs are
   // probably an existing person's, poorly predicted).
@@ -103,6 +113,7 @@ struct PersonTrack {
   double first_seen_s = 0, last_seen_s = 0, last_leg_seen_s = 0;
   int legs_this_cycle = 0;  // 0, 1 or 2 legs associated in the last update
   bool trunk_this_cycle = false;
+  bool occluded = false;  // unseen in the last update and hidden behind something nearer
 };
 
 struct PeopleOutput {
@@ -143,6 +154,8 @@ class PersonTracker {
   void start_tracks(double stamp_s);
   void start_track(const Eigen::Vector2d& position, double stamp_s);
   void prune(double stamp_s);
+  // Whether the base scan's beams toward p_odom return from something nearer.
+  bool occluded(const Eigen::Vector2d& p_odom, const LaserScan& scan, const Transform2& T_laser_odom) const;
 
   PersonTrackerParams params_;
   std::vector<PersonTrack> tracks_;
