@@ -16,5 +16,11 @@ cocarry_test(test_sim_sensors_world
   LIBS cocarry_sim_sensors cocarry_sim_world cocarry_hw
   LABELS sim)
 
+# People scenes of the simulated world on rendered scans (bench_people and the tests).
+add_library(cocarry_test_people_world STATIC people_scenes.cpp)
+target_link_libraries(cocarry_test_people_world PUBLIC cocarry_test_people_synth cocarry_sim_sensors
+  cocarry_sim_world cocarry_hw)
+cocarry_test(test_people_rendered test_people_rendered.cpp LIBS cocarry_test_people_world LABELS sim)
+
 cocarry_bench(bench_sensors bench_sensors.cpp
   LIBS cocarry_sim_sensors cocarry_sim_world cocarry_hw benchmark::benchmark)
