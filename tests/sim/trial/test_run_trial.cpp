@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 
 #include "sim/trial/run_trial.hpp"
 
@@ -32,7 +33,11 @@ TrialConfig short_trial(double sim_s, std::uint64_t seed) {
 
 TEST(Trial, ApproachesAndGraspsTheTableFromARoughMapPrior) {
   LastSnapshot last;
-  const TrialResult r = run_trial(short_trial(14.0, 3), &last);
+  // Ends during the lift, before the carry moves the table: in `follow` the compared
+  // estimate (from the last processed frame) and truth (at the telemetry sample) are not
+  // of the same instant, and the difference depends on the sampling phase (0.4 cm vs
+  // 2.1 cm for a 40 ms earlier start).
+  const TrialResult r = run_trial(short_trial(13.0, 3), &last);
   ASSERT_GE(r.phases.size(), 4u);
   // The partner, standing at the far end of the table, is found by the lasers at once.
   EXPECT_EQ(r.phases[0].phase, "wait_partner");
@@ -73,6 +78,26 @@ TEST(Trial, CancelStopsSafely) {
   EXPECT_LT(r.sim_time_s, 20.0);
 }
 
+TEST(Trial, DoesNotStartWithoutItsPartnerAndStartsWhenTheyArrive) {
+  // Nobody at the table: the robot waits.
+  TrialConfig lonely = short_trial(6.0, 4);
+  lonely.parcours.human_arrival = {100.0, {2.2, 3.2}, 1.0};
+  const TrialResult alone = run_trial(lonely);
+  ASSERT_EQ(alone.phases.size(), 1u);
+  EXPECT_EQ(alone.phases[0].phase, "wait_partner");
+
+  // The guide steps in at 3 s, 3.5 m from their place at the table, and walks up.
+  TrialConfig late = short_trial(14.0, 4);
+  late.parcours.human_arrival = {3.0, {2.2, 3.2}, 1.0};
+  const double arrival_s = 3.0 + (Eigen::Vector2d(2.2, 3.2) - Eigen::Vector2d(0.76, 0.0)).norm();
+  const TrialResult r = run_trial(late);
+  ASSERT_GE(r.phases.size(), 2u);
+  EXPECT_EQ(r.phases[0].phase, "wait_partner");
+  EXPECT_GT(r.phases[0].end_s, arrival_s - 0.2) << "started before the partner stood at the table";
+  EXPECT_LT(r.phases[0].end_s, arrival_s + 2.0) << "the partner standing there was not found";
+  EXPECT_EQ(r.phases[1].phase, "approach");
+}
+
 TEST(Trial, RejectsBadConfiguration) {
   TrialConfig config = short_trial(5.0, 1);
   config.camera_rate_hz = 0;
@@ -99,6 +124,72 @@ TEST(Trial, CarriesTheTableToTheGoalOfParcours1) {
   const std::vector<std::string> nominal = {"wait_partner", "approach", "grasp",   "wait_lift", "lift",
                                             "follow",       "lower",    "release", "done"};
   EXPECT_EQ(phases, nominal);
+}
+
+}  // namespace
+}  // namespace cocarry::sim
+
+namespace cocarry::sim {
+namespace {
+
+// Which confirmed track the robot's people tracker has on the guide (matched by the
+// truth, for scoring): one id all along means no partner ID switch.
+class PartnerWatch : public TrialObserver {
+ public:
+  void on_telemetry(const TrialTelemetry& t) override {
+    const CarryPhase phase = t.robot.phase;
+    if (phase == CarryPhase::wait_partner) return;
+    if (start_partner_id < 0) start_partner_id = t.robot.partner_id;
+    const bool carrying = phase == CarryPhase::follow;
+    const Odometry& o = t.robot.odometry;
+    const Eigen::Vector3d x = t.truth.robot.T_world_base.linear().col(0);
+    const Eigen::Isometry2d T_world_base =
+        Eigen::Translation2d(t.truth.robot.T_world_base.translation().head<2>()) *
+        Eigen::Rotation2Dd(std::atan2(x.y(), x.x()));
+    const Eigen::Isometry2d T_odom_world =
+        Eigen::Translation2d(o.x_m, o.y_m) * Eigen::Rotation2Dd(o.yaw_rad) * T_world_base.inverse();
+    const Eigen::Vector2d guide = T_odom_world * t.truth.human.T_world_human.translation().head<2>();
+    int best = -1;
+    double best_d = 0.5;
+    for (const people::PersonTrack& track : t.robot.people) {
+      const double d = (track.position_m - guide).norm();
+      if (track.confirmed && d < best_d) best = track.id, best_d = d;
+    }
+    for (const HumanGroundTruth& p : t.truth.passers_by) passer_seen = passer_seen || p.present;
+    if (carrying) ++carry_samples;
+    if (best < 0) return;
+    ids.insert(best);
+    if (carrying) ++carry_matched;
+  }
+  int start_partner_id = -1;
+  std::set<int> ids;
+  int carry_samples = 0, carry_matched = 0;
+  bool passer_seen = false;
+};
+
+TEST(Trial, CarriesParcours1WithPassersByAndKeepsItsPartner) {
+  TrialConfig config = short_trial(150.0, 1);
+  // One crosses the room ahead of the guide while they carry, one walks past the other
+  // way beside the table (clear of robot and table).
+  PasserBy ahead;
+  ahead.name = "ahead";
+  ahead.path_m = {{3.0, -3.2}, {3.0, 7.5}};  // through the walls, as through doors
+  ahead.start_s = 15.8;  // 1 m ahead of the guide when crossing their way
+  PasserBy oncoming;
+  oncoming.name = "oncoming";
+  oncoming.path_m = {{7.5, 1.8}, {-6.3, 1.8}};
+  oncoming.start_s = 22.7;
+  config.parcours.passers_by = {ahead, oncoming};
+  PartnerWatch watch;
+  const TrialResult r = run_trial(config, &watch);
+  EXPECT_TRUE(r.success) << r.failure;
+  for (const TrialCollision& c : r.collisions)
+    ADD_FAILURE() << "collision at " << c.t_s << " s: " << c.body << " with " << c.other;
+  EXPECT_TRUE(watch.passer_seen);
+  EXPECT_GT(watch.start_partner_id, 0);
+  EXPECT_EQ(watch.ids, std::set<int>{watch.start_partner_id}) << "the partner's track id changed";
+  ASSERT_GT(watch.carry_samples, 100);
+  EXPECT_GE(double(watch.carry_matched) / watch.carry_samples, 0.9);
 }
 
 }  // namespace
