@@ -141,8 +141,14 @@ json telemetry_json(const sim::TrialTelemetry& telemetry, std::int64_t task_id) 
                       {"vy", p.velocity_m_s.y()},
                       {"confidence", p.confidence},
                       {"confirmed", p.confirmed}});
-  out["people"] = {
-      {"tracks", std::move(people)}, {"partner_found", s.partner_found}, {"partner_id", s.partner_id}};
+  // Ground truth of the passers-by (scoring and display only), those in the world now.
+  json passers_by = json::array();
+  for (const sim::HumanGroundTruth& h : truth.passers_by)
+    if (h.present) passers_by.push_back({{"name", h.name}, {"true", pose_json(h.T_world_human)}});
+  out["people"] = {{"tracks", std::move(people)},
+                   {"partner_found", s.partner_found},
+                   {"partner_id", s.partner_id},
+                   {"passers_by", std::move(passers_by)}};
   // The latest collisions, where they happened, for the map (the count covers all).
   json collisions = json::array();
   const std::size_t first = score.collisions.size() > kCollisionEvents ? score.collisions.size() - kCollisionEvents : 0;

@@ -404,6 +404,15 @@ export class MapView {
     ctx.beginPath(); ctx.arc(hu.x, hu.y, r, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
     ctx.beginPath(); ctx.moveTo(hu.x, hu.y);
     ctx.lineTo(hu.x + Math.cos(hu.yaw) * r * 1.4, hu.y + Math.sin(hu.yaw) * r * 1.4); ctx.stroke();
+    // Passers-by (true), smaller and without fill.
+    ctx.strokeStyle = colors.human;
+    this.line(1.5);
+    for (const pb of t.people.passers_by || []) {
+      const q = pb.true;
+      ctx.beginPath(); ctx.arc(q.x, q.y, 0.7 * r, 0, 2 * Math.PI); ctx.stroke();
+      ctx.beginPath(); ctx.moveTo(q.x, q.y);
+      ctx.lineTo(q.x + Math.cos(q.yaw) * r, q.y + Math.sin(q.yaw) * r); ctx.stroke();
+    }
     // Person tracks (odometry frame, placed relative to the robot's true pose).
     const T_world_odom = compose(base, inverse(t.base.odometry));
     for (const p of t.people.tracks || []) {

@@ -39,6 +39,10 @@ TEST(TelemetryJson, CarriesRobotAndTruthFields) {
   truth.grips[2] = {Eigen::Vector3d(3, 0, 5), true};
   truth.grips[3] = {Eigen::Vector3d(0, 4, 5), true};
   truth.grips[0] = {Eigen::Vector3d(100, 0, 0), true};  // a robot hand: not the human's force
+  truth.passers_by.resize(2);
+  truth.passers_by[0].name = "walker";
+  truth.passers_by[0].T_world_human = Eigen::Isometry3d(Eigen::Translation3d(-1.5, 2.0, 0));
+  truth.passers_by[1].present = false;  // not in the world now: not shown
   sim::WorldScore score;
   score.waypoint_times_s = {8.5};
 
@@ -66,6 +70,9 @@ TEST(TelemetryJson, CarriesRobotAndTruthFields) {
   EXPECT_EQ(j["tracker"]["lost"], false);
   EXPECT_DOUBLE_EQ(j["human"]["interaction_force_horizontal_n"].get<double>(), 5.0);
   EXPECT_EQ(j["people"]["tracks"][0]["id"], 4);
+  ASSERT_EQ(j["people"]["passers_by"].size(), 1u);
+  EXPECT_EQ(j["people"]["passers_by"][0]["name"], "walker");
+  EXPECT_DOUBLE_EQ(j["people"]["passers_by"][0]["true"]["x"].get<double>(), -1.5);
   EXPECT_DOUBLE_EQ(j["score"]["waypoint_times_s"][0].get<double>(), 8.5);
 }
 
