@@ -69,6 +69,11 @@ void TableBody::apply_force(const Eigen::Vector3d& p_table, const Eigen::Vector3
   torque_ += (R_ * (p_table - com_table_)).cross(force_world);
 }
 
+void TableBody::apply_wrench(const Eigen::Vector3d& force_world, const Eigen::Vector3d& torque_world) {
+  force_ += force_world;
+  torque_ += torque_world;
+}
+
 void TableBody::step(double dt_s) {
   // Leg-floor contacts: penalty normal force, stick-slip tangential force.
   for (int i = 0; i < 4; ++i) {

@@ -60,9 +60,14 @@ class TableBody {
 
   // Accumulate a world force (N) at a point given in the table frame; cleared by step().
   void apply_force(const Eigen::Vector3d& p_table, const Eigen::Vector3d& force_world);
+  // Accumulate a world force (N) at the centre of mass and a world torque (N m) about it;
+  // cleared by step().
+  void apply_wrench(const Eigen::Vector3d& force_world, const Eigen::Vector3d& torque_world);
   void step(double dt_s);
 
   const TableParams& params() const { return params_; }
+  const Eigen::Vector3d& com_table() const { return com_table_; }        // centre of mass, table frame
+  const Eigen::Matrix3d& inertia_body() const { return inertia_body_; }  // about the COM, table axes
   const Eigen::Vector3d& com_velocity() const { return v_; }
   const Eigen::Vector3d& angular_velocity() const { return w_; }
 

@@ -216,11 +216,11 @@ void World::place_robot_at_grasp_pose() {
   const Pose2& t = parcours_.table_start;
   const double back = 0.5 * params_.table.length_m + params_.grasp_standoff_m;
   base_.reset(t.x_m - back * std::cos(t.yaw_rad), t.y_m - back * std::sin(t.yaw_rad), t.yaw_rad);
-  // Trunk so that the shoulders are 0.3 m above the grasp points.
   const Eigen::Vector3d shoulder = m.left_arm.joints[0].T_parent_joint.translation();
   const double grasp_z = params_.table.height_m + grasp_points_.robot[0].z();
-  trunk_.position = trunk_.goal = std::clamp(grasp_z + 0.3 - m.T_base_trunk0.translation().z() - shoulder.z(),
-                                             m.trunk_min_m, m.trunk_max_m);
+  trunk_.position = trunk_.goal =
+      std::clamp(grasp_z + params_.grasp_shoulder_above_m - m.T_base_trunk0.translation().z() - shoulder.z(),
+                 m.trunk_min_m, m.trunk_max_m);
   const Eigen::Isometry3d T_torso_world = T_world_torso().inverse();
   const Eigen::Isometry3d T_world_table = table_.T_world_table();
   for (Side side : {Side::left, Side::right}) {
@@ -369,6 +369,15 @@ void World::step() {
     score_.mean_interaction_force_n = force_sum_ / static_cast<double>(force_samples_);
   }
 
+  if (table_wrench_active()) {
+    const TableWrench& w = table_wrench_;
+    if (w.at_com) {
+      table_.apply_wrench(w.force_world_n, w.torque_world_nm);
+    } else {
+      table_.apply_force(w.point_table_m, w.force_world_n);
+      table_.apply_wrench(Eigen::Vector3d::Zero(), w.torque_world_nm);
+    }
+  }
   table_.step(dt);
   for (int s = 0; s < 2; ++s) arms_[s].step(tau_external_[s], dt);
   trunk_.step(dt);
@@ -380,6 +389,35 @@ void World::step() {
 
   if (clock_.steps() % collision_every_steps_ == 0) check_collisions();
   update_score();
+}
+
+void World::apply_table_wrench(const TableWrench& wrench) {
+  auto require = [](bool ok, const char* field) {
+    if (!ok) throw std::invalid_argument(std::string("TableWrench.") + field + " must be finite");
+  };
+  require(wrench.force_world_n.allFinite(), "force_world_n");
+  require(wrench.torque_world_nm.allFinite(), "torque_world_nm");
+  require(wrench.at_com || wrench.point_table_m.allFinite(), "point_table_m");
+  if (std::isnan(wrench.until_s) || wrench.until_s < now_s())
+    throw std::invalid_argument("TableWrench.until_s = " + std::to_string(wrench.until_s) +
+                                " must not be before the sim time " + std::to_string(now_s()));
+  table_wrench_ = wrench;
+  // Steps starting before until_s apply it (the small slack absorbs rounding of k * dt).
+  const double end = std::ceil(wrench.until_s / clock_.step_s() - 1e-6);
+  table_wrench_end_step_ =
+      end >= 9.0e18 ? std::numeric_limits<std::int64_t>::max() : static_cast<std::int64_t>(end);
+}
+
+void World::apply_table_wrench(const Eigen::Vector3d& force_world_n, const Eigen::Vector3d& torque_world_nm,
+                               double duration_s) {
+  if (!(duration_s >= 0))
+    throw std::invalid_argument("apply_table_wrench: duration_s = " + std::to_string(duration_s) +
+                                " must be >= 0");
+  TableWrench w;
+  w.force_world_n = force_world_n;
+  w.torque_world_nm = torque_world_nm;
+  w.until_s = now_s() + duration_s;
+  apply_table_wrench(w);
 }
 
 void World::step_for(double duration_s) {

@@ -6,12 +6,13 @@
 //
 // One step():
 //   hands from forward kinematics -> grip springs (slip / let go) -> human impedance ->
-//   table rigid body with leg contacts -> servos with J^T of the grip forces -> base ->
-//   human guide -> (every 1/collision_rate) collisions -> scoring.
+//   external table wrench (apply_table_wrench) -> table rigid body with leg contacts -> servos with J^T of
+//   the grip forces -> base -> human guide -> (every 1/collision_rate) collisions -> scoring.
 
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <random>
 #include <string>
@@ -36,7 +37,8 @@ struct WorldParams {
   // Start with the robot at its grasp pose holding the table (its hands on the nominal
   // grasp points, grippers closed): the follow phase without approach and grasp.
   bool start_grasped = false;
-  double grasp_standoff_m = 0.45;  // base centre behind the table's edge at the grasp pose
+  double grasp_standoff_m = 0.45;       // base centre behind the table's edge at the grasp pose
+  double grasp_shoulder_above_m = 0.3;  // trunk set so the shoulders are this far above the grasp points
   TableParams table;
   GripParams robot_grip;  // lower max_force_n to stage "the robot loses grip"
   HumanParams human;
@@ -73,6 +75,17 @@ struct WorldScore {
   double max_grip_stretch_m = 0;  // robot hands vs grasped points while attached
   bool robot_lost_grip = false;
   double robot_lost_grip_s = -1;
+};
+
+// An external wrench on the table, world frame. The force acts at point_table_m (table
+// frame: origin at the centre of the top's upper surface, x toward the human's end) or,
+// with at_com, at the centre of mass; the torque is about the centre of mass.
+struct TableWrench {
+  Eigen::Vector3d force_world_n = Eigen::Vector3d::Zero();
+  Eigen::Vector3d torque_world_nm = Eigen::Vector3d::Zero();
+  bool at_com = true;
+  Eigen::Vector3d point_table_m = Eigen::Vector3d::Zero();   // used when !at_com
+  double until_s = std::numeric_limits<double>::infinity();  // sim time it ends [s]
 };
 
 class World;
@@ -129,11 +142,21 @@ class World {
 
   void step();
   void step_for(double duration_s);  // whole steps, rounded to the nearest
-  // An extra force (world frame, N) on the table at a point of the table frame during the
-  // next step() only: scripted pushes and pulls for tests and experiments.
-  void push_table(const Eigen::Vector3d& point_table_m, const Eigen::Vector3d& force_world_n) {
-    table_.apply_force(point_table_m, force_world_n);
-  }
+  // An external wrench on the table (scripted pushes and pulls for tests and experiments,
+  // like a physics engine's applied force): every step() adds it until the sim time
+  // reaches until_s or clear_table_wrench() is called. A new one replaces the old.
+  // Throws std::invalid_argument (naming the field) for non-finite values or an until_s
+  // before now_s(); the active wrench is then unchanged.
+  void apply_table_wrench(const TableWrench& wrench);
+  // Force [N] at the table's centre of mass and torque [N m] about it, both world frame,
+  // for duration_s [s] from now (infinity: until cleared).
+  void apply_table_wrench(const Eigen::Vector3d& force_world_n,
+                          const Eigen::Vector3d& torque_world_nm = Eigen::Vector3d::Zero(),
+                          double duration_s = std::numeric_limits<double>::infinity());
+  void clear_table_wrench() { table_wrench_end_step_ = clock_.steps(); }
+  // Whether the next step() adds table_wrench(), the last one applied.
+  bool table_wrench_active() const { return clock_.steps() < table_wrench_end_step_; }
+  const TableWrench& table_wrench() const { return table_wrench_; }
   double now_s() const { return clock_.now_s(); }
   double dt_s() const { return clock_.step_s(); }
 
@@ -201,6 +224,8 @@ class World {
   std::array<double, 2> gripper_opening_{1.0, 1.0};
   PositionJointSim trunk_, torso_yaw_, head_pan_, head_tilt_;
   std::array<ArmVector, 2> tau_external_{};
+  TableWrench table_wrench_;
+  std::int64_t table_wrench_end_step_ = 0;  // applied while clock_.steps() < this
 
   SimArmServos left_arm_dev_, right_arm_dev_;
   SimGripper left_gripper_dev_, right_gripper_dev_;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
 
 #include "hw/robot/urdf_loader.hpp"
@@ -135,10 +136,14 @@ double hand_travel_under_push(double torque_limit_nm) {
   }
   const Eigen::Vector3d hand0 = world.T_world_hand(Side::left).translation();
   // The table is pushed toward the robot (-x) by 40 N at its +x edge for 1.5 s.
-  for (int i = 0; i < 1500; ++i) {
-    world.push_table(Eigen::Vector3d(0.5, 0, 0), Eigen::Vector3d(-40.0, 0, 0));
-    world.step();
-  }
+  TableWrench push;
+  push.force_world_n = Eigen::Vector3d(-40.0, 0, 0);
+  push.at_com = false;
+  push.point_table_m = Eigen::Vector3d(0.5, 0, 0);
+  push.until_s = world.now_s() + 1.5;
+  world.apply_table_wrench(push);
+  world.step_for(1.5);
+  EXPECT_FALSE(world.table_wrench_active());
   return hand0.x() - world.T_world_hand(Side::left).translation().x();
 }
 
@@ -290,6 +295,128 @@ TEST(World, GroundTruthDescribesEveryVisibleBody) {
   const auto first = gt.robot.links[3].T_world_part.matrix();
   world.fill_ground_truth(gt);
   EXPECT_EQ(first, gt.robot.links[3].T_world_part.matrix());
+}
+
+// --- external wrench on the table ------------------------------------------------------
+
+// A table standing alone on a frictionless floor: nothing but the scripted wrench acts on
+// it horizontally (the human waits for the robot's grasp and does not push).
+WorldParams free_table_params() {
+  WorldParams params;
+  params.table.friction_coefficient = 0.0;
+  params.table.angular_damping_nm_s = 0.0;
+  return params;
+}
+
+TEST(TableWrench, FreeTableAcceleratesAsForceOverMass) {
+  World world(load_builtin_parcours("parcours1"), robot(), free_table_params());
+  const double m = world.params().table.mass_kg;
+  const Eigen::Vector3d p0 = world.table().T_world_table().translation();
+  const Eigen::Vector3d force(20.0, -10.0, 0.0);
+  world.apply_table_wrench(force, Eigen::Vector3d::Zero(), 0.5);
+  EXPECT_TRUE(world.table_wrench_active());
+  world.step_for(0.5);
+  EXPECT_FALSE(world.table_wrench_active());
+  const Eigen::Vector3d v = world.table().com_velocity();
+  const Eigen::Vector3d v_expected = force / m * 0.5;
+  EXPECT_LT((v - v_expected).head<2>().norm(), 1e-3 * v_expected.norm());
+  const Eigen::Vector3d moved = world.table().T_world_table().translation() - p0;
+  EXPECT_LT((moved - 0.5 * force / m * 0.25).head<2>().norm(), 0.01 * 0.5 * force.norm() / m * 0.25);
+  EXPECT_LT(std::abs(world.table().yaw_rad() - world.parcours().table_start.yaw_rad), 1e-6);  // at the COM
+  // Over: it coasts on at the same speed.
+  world.step_for(0.3);
+  EXPECT_LT((world.table().com_velocity() - v).head<2>().norm(), 1e-6);
+}
+
+TEST(TableWrench, TorqueAndOffCentreForceTurnTheTable) {
+  World world(load_builtin_parcours("parcours1"), robot(), free_table_params());
+  const double izz = world.table().inertia_body()(2, 2);
+  const double yaw0 = world.table().yaw_rad();
+  world.apply_table_wrench(Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 3.0), 0.4);
+  world.step_for(0.4);
+  EXPECT_NEAR(world.table().angular_velocity().z(), 3.0 / izz * 0.4, 0.01 * 3.0 / izz * 0.4);
+  EXPECT_LT(world.table().com_velocity().head<2>().norm(), 1e-6);
+
+  // A sideways force at the +x end at the height of the centre of mass: the same as that
+  // force at the centre plus a yaw torque of its lever (0.5 m) times it.
+  World pushed(load_builtin_parcours("parcours1"), robot(), free_table_params());
+  const Eigen::Vector3d com = pushed.table().com_table();
+  const Eigen::Vector3d f_world = pushed.table().T_world_table().linear() * Eigen::Vector3d(0, 8.0, 0);
+  TableWrench w;
+  w.force_world_n = f_world;
+  w.at_com = false;
+  w.point_table_m = com + Eigen::Vector3d(0.5, 0, 0);
+  w.until_s = 0.4;
+  pushed.apply_table_wrench(w);
+  pushed.step_for(0.4);
+  EXPECT_NEAR(pushed.table().angular_velocity().z(), 0.5 * 8.0 / izz * 0.4, 0.01 * 0.5 * 8.0 / izz * 0.4);
+  const Eigen::Vector3d v_expected = f_world / pushed.params().table.mass_kg * 0.4;
+  EXPECT_LT((pushed.table().com_velocity() - v_expected).head<2>().norm(), 0.01 * v_expected.norm());
+  EXPECT_GT(world.table().yaw_rad() - yaw0, 0.0);  // the torque turned it counter-clockwise
+}
+
+TEST(TableWrench, ReachesTheHandsThroughTheGripsUntilCleared) {
+  WorldParams params = free_table_params();
+  params.start_grasped = true;
+  params.human.lift_delay_s = 1e9;  // the human holds nothing: only the wrench and the arms act
+  params.human.hand_stiffness_n_m = params.human.hand_damping_n_s_m = 0;
+  params.human.vertical_stiffness_n_m = params.human.vertical_damping_n_s_m = 0;
+  World world(load_builtin_parcours("parcours1"), robot(), params);
+  const RobotDevices& dev = world.devices();
+  for (ArmServos* arm : {dev.left_arm, dev.right_arm}) {  // stiff arms holding their pose
+    ArmJointState js;
+    arm->read(js);
+    ArmServoCommand cmd;
+    cmd.goal_rad = js.position_rad;
+    cmd.torque_limit_nm.fill(25.0);
+    arm->write(cmd);
+  }
+  world.step_for(0.5);
+  auto grips = [&] {
+    return Eigen::Vector3d(world.robot_grip(Side::left).force_on_table_n +
+                           world.robot_grip(Side::right).force_on_table_n);
+  };
+  // The grips already carry part of the table's weight: the push shows as the change.
+  const Eigen::Vector3d held0 = grips();
+  ArmJointState js0;
+  dev.left_arm->read(js0);
+  const Eigen::Vector3d force = world.table().T_world_table().linear() * Eigen::Vector3d(-30.0, 0, 0);
+  world.apply_table_wrench(force);  // until cleared
+  world.step_for(2.5);
+  ASSERT_TRUE(world.table_wrench_active());
+  // On a frictionless floor the grips take all of the horizontal push (vertically the
+  // legs share its pitching moment) ...
+  EXPECT_LT((grips() - held0 + force).head<2>().norm(), 0.02 * force.norm());
+  ArmJointState js;
+  dev.left_arm->read(js);
+  double load_change = 0;
+  for (int i = 0; i < kArmDof; ++i)
+    load_change = std::max(load_change, std::abs(js.effort_nm[i] - js0.effort_nm[i]));
+  EXPECT_GT(load_change, 1.0);  // ... and the servos feel it
+  world.clear_table_wrench();
+  EXPECT_FALSE(world.table_wrench_active());
+  world.step_for(2.5);
+  EXPECT_LT((grips() - held0).head<2>().norm(), 0.02 * force.norm());
+}
+
+TEST(TableWrench, RejectsBadInputAndKeepsTheActiveOne) {
+  World world(load_builtin_parcours("parcours1"), robot(), free_table_params());
+  world.apply_table_wrench(Eigen::Vector3d(5, 0, 0));
+  TableWrench bad;
+  bad.force_world_n = Eigen::Vector3d(std::nan(""), 0, 0);
+  EXPECT_THROW(world.apply_table_wrench(bad), std::invalid_argument);
+  bad = TableWrench{};
+  bad.at_com = false;
+  bad.point_table_m = Eigen::Vector3d(0, std::numeric_limits<double>::infinity(), 0);
+  EXPECT_THROW(world.apply_table_wrench(bad), std::invalid_argument);
+  world.step_for(0.1);
+  bad = TableWrench{};
+  bad.until_s = 0.05;  // already past
+  EXPECT_THROW(world.apply_table_wrench(bad), std::invalid_argument);
+  EXPECT_THROW(world.apply_table_wrench(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), -1.0),
+               std::invalid_argument);
+  EXPECT_TRUE(world.table_wrench_active());
+  EXPECT_EQ(world.table_wrench().force_world_n, Eigen::Vector3d(5, 0, 0));
 }
 
 }  // namespace
