@@ -37,10 +37,12 @@ ArmCompliance::ArmCompliance(Chain chain, ArmComplianceParams params)
     throw std::invalid_argument(
         "ArmComplianceParams: load_hold_margin = " + std::to_string(params_.load_hold_margin) +
         ", load_filter_s = " + std::to_string(params_.load_filter_s) + " must be >= 0");
-  if (!(params_.load_hold_margin >= 0) || !(params_.load_filter_s >= 0))
+  if (!(params_.servo_damping_nm_s_rad >= 0) || !(params_.compliant_damping_compensation >= 0) ||
+      !(params_.compliant_damping_compensation <= 1))
     throw std::invalid_argument(
-        "ArmComplianceParams: load_hold_margin = " + std::to_string(params_.load_hold_margin) +
-        ", load_filter_s = " + std::to_string(params_.load_filter_s) + " must be >= 0");
+        "ArmComplianceParams: servo_damping_nm_s_rad = " + std::to_string(params_.servo_damping_nm_s_rad) +
+        " must be >= 0, " + "compliant_damping_compensation = " +
+        std::to_string(params_.compliant_damping_compensation) + " must be in 0..1");
   if (!(params_.null_space_limit_nm >= 0) || !(params_.joint_torque_floor_nm >= 0))
     throw std::invalid_argument(
         "ArmComplianceParams: null_space_limit_nm = " + std::to_string(params_.null_space_limit_nm) +
@@ -50,7 +52,8 @@ ArmCompliance::ArmCompliance(Chain chain, ArmComplianceParams params)
 
 void ArmCompliance::update(const Vector7d& q, const Eigen::Isometry3d& T_base_target,
                            const ComplianceMask& compliant, ArmServoCommand& command,
-                           ArmComplianceStatus& status, const Vector7d& effort_nm, double dt_s) {
+                           ArmComplianceStatus& status, const Vector7d& effort_nm, double dt_s,
+                           const Vector7d& qd_rad_s) {
   const Eigen::Isometry3d& T_base_hand = ik_.linearize(q);
   status.T_base_hand = T_base_hand;
   // Target minus current: what the arm would have to move to get back.
@@ -85,10 +88,28 @@ void ArmCompliance::update(const Vector7d& q, const Eigen::Isometry3d& T_base_ta
     const Vector6d force =
         params_.task_stiffness.cwiseProduct(stiff_error) + params_.compliant_stiffness.cwiseProduct(step);
     dq.noalias() += ik_.jacobian().transpose() * force / params_.servo_stiffness_nm_rad;
+    if (params_.compliant_damping_compensation > 0) {
+      // The servo's torque -kd qd, less the share of it that opposes the hand's motion in
+      // the compliant directions: kp offset += c kd J+ S J qd.
+      Vector6d v = ik_.jacobian() * qd_rad_s;
+      for (int j = 0; j < kTaskDims; ++j)
+        if (!compliant[j]) v[j] = 0;
+      dq.noalias() += (params_.compliant_damping_compensation * params_.servo_damping_nm_s_rad /
+                       params_.servo_stiffness_nm_rad) *
+                      (ik_.pseudo_inverse() * v);
+    }
   }
+  // Goal offsets beyond what the joints may move in one lead time are scaled down (the
+  // whole dq, so its direction is kept). With task_stiffness an offset is a torque: one
+  // that the servo's effort limit allows must stay, or a held load (the table's weight on
+  // the shoulder pitch) would be capped below the servo's strength and sag.
+  const bool torque_offsets = params_.goal_mapping == GoalMapping::task_stiffness;
   double scale = 1.0;
-  for (int i = 0; i < kIkDof; ++i)
-    scale = std::max(scale, std::abs(dq[i]) / (ik_.chain().joints[i].velocity_limit * params_.lead_time_s));
+  for (int i = 0; i < kIkDof; ++i) {
+    double cap = ik_.chain().joints[i].velocity_limit * params_.lead_time_s;
+    if (torque_offsets) cap = std::max(cap, effort_limit_[i] / params_.servo_stiffness_nm_rad);
+    scale = std::max(scale, std::abs(dq[i]) / cap);
+  }
   dq /= scale;
   const Vector7d goal = clamp_to_limits(ik_, q + dq);
 

@@ -78,7 +78,13 @@ struct ArmComplianceParams {
   // hand resists a push with at most compliant_stiffness * pullback_speed * lead_time_s.
   Vector6d compliant_stiffness = (Vector6d() << 2000.0, 2000.0, 2000.0, 20.0, 20.0, 20.0).finished();
   double servo_stiffness_nm_rad = 200.0;  // servo position gain the mapping assumes [N m/rad]
-  double joint_torque_floor_nm = 0.1;     // every servo keeps at least this limit [N m]
+  double servo_damping_nm_s_rad = 4.0;    // servo velocity gain the compensation assumes [N m s/rad]
+  // Fraction (0..1) of the servos' velocity gain cancelled for the hand's motion in
+  // compliant directions (task_stiffness mapping; needs the measured joint velocities).
+  // Near the grasp posture the arm is close to stretched, so the servos' damping, seen at
+  // the hand through J+, resists a push in x far more than the pull-back spring does.
+  double compliant_damping_compensation = 0.0;
+  double joint_torque_floor_nm = 0.1;  // every servo keeps at least this limit [N m]
   // Load holding: the measured servo loads are explained by a hand wrench
   // F = -(J^T)+ tau_measured; the part of F in the non-compliant directions (the table's
   // weight when z is stiff) must stay held, so each joint's limit is at least
@@ -109,10 +115,12 @@ class ArmCompliance {
   // One control cycle of length dt_s [s]: measured joint angles q [rad] and servo loads
   // effort_nm [N m] (present load, the servos' torque; zeros disable load holding), hand
   // target T_base_target in the chain's base frame, the compliant directions; writes servo
-  // goals and torque limits. Never allocates.
+  // goals and torque limits. qd_rad_s: measured joint velocities [rad/s] (zeros disable
+  // the damping compensation). Never allocates.
   void update(const Vector7d& q, const Eigen::Isometry3d& T_base_target, const ComplianceMask& compliant,
               ArmServoCommand& command, ArmComplianceStatus& status,
-              const Vector7d& effort_nm = Vector7d::Zero(), double dt_s = 0.001);
+              const Vector7d& effort_nm = Vector7d::Zero(), double dt_s = 0.001,
+              const Vector7d& qd_rad_s = Vector7d::Zero());
   // Forgets the filtered load estimate (e.g. after releasing the object).
   void reset_load() { wrench_estimate_.setZero(); }
 

@@ -46,7 +46,8 @@ CarryController::CarryController(const RobotModel& model, CarryControllerParams 
 
 ControlStatus CarryController::update(const CarryControlInput& in, CarryControlOutput& out) {
   if (!(in.dt_s > 0) || !finite(in.q_left_rad) || !finite(in.q_right_rad) || !finite(in.effort_left_nm) ||
-      !finite(in.effort_right_nm) || !std::isfinite(in.trunk_height_m) || !std::isfinite(in.torso_yaw_rad) ||
+      !finite(in.effort_right_nm) || !finite(in.qd_left_rad_s) || !finite(in.qd_right_rad_s) ||
+      !std::isfinite(in.trunk_height_m) || !std::isfinite(in.torso_yaw_rad) ||
       !finite(in.T_torso_left_target) || !finite(in.T_torso_right_target)) {
     // Nothing trustworthy to compute from: keep the servos where they were told to be
     // and stop the base at once (a stop category 0 for the base only).
@@ -60,10 +61,12 @@ ControlStatus CarryController::update(const CarryControlInput& in, CarryControlO
   const Vector7d q_right = Eigen::Map<const Vector7d>(in.q_right_rad.data());
   const Vector7d effort_left = Eigen::Map<const Vector7d>(in.effort_left_nm.data());
   const Vector7d effort_right = Eigen::Map<const Vector7d>(in.effort_right_nm.data());
+  const Vector7d qd_left = Eigen::Map<const Vector7d>(in.qd_left_rad_s.data());
+  const Vector7d qd_right = Eigen::Map<const Vector7d>(in.qd_right_rad_s.data());
   left_.update(q_left, in.T_torso_left_target, in.left_compliance, out.left, out.left_status, effort_left,
-               in.dt_s);
+               in.dt_s, qd_left);
   right_.update(q_right, in.T_torso_right_target, in.right_compliance, out.right, out.right_status,
-                effort_right, in.dt_s);
+                effort_right, in.dt_s, qd_right);
 
   const Eigen::Isometry3d T_base_torso = model_.T_base_torso(in.trunk_height_m, in.torso_yaw_rad);
   out.p_base_left_hand = T_base_torso * out.left_status.T_base_hand.translation();

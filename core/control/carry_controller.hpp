@@ -37,6 +37,8 @@ struct CarryControlInput {
   ArmVector q_right_rad{};
   ArmVector effort_left_nm{};  // present servo loads (ArmJointState.effort_nm); zeros: unknown
   ArmVector effort_right_nm{};
+  ArmVector qd_left_rad_s{};  // measured joint velocities (ArmJointState.velocity_rad_s)
+  ArmVector qd_right_rad_s{};
   double trunk_height_m = 0;  // measured trunk lift [m]
   double torso_yaw_rad = 0;   // measured torso yaw [rad]
   // Hand targets in torso_link (the arm chains' base frame).

@@ -24,10 +24,21 @@ CarryControlInput carry_input(const RobotModel& model) {
   return in;
 }
 
+// Argument 1: with servo loads and joint velocities measured and the damping
+// compensation on (every optional branch of the cycle taken).
 void BM_ControlCycle(benchmark::State& state) {
   const RobotModel model = test::test_robot();
-  CarryController controller(model);
+  CarryControllerParams params;
+  const bool full = state.range(0) != 0;
+  if (full) params.arm.compliant_damping_compensation = 0.8;
+  CarryController controller(model, params);
   CarryControlInput in = carry_input(model);
+  if (full) {
+    in.effort_left_nm = {-6.0, 0.5, 0.2, -4.0, 0.1, -1.0, 0.1};
+    in.effort_right_nm = {-6.0, -0.5, -0.2, -4.0, -0.1, -1.0, -0.1};
+    in.qd_left_rad_s = {0.05, 0.01, 0.0, -0.04, 0.0, 0.02, 0.0};
+    in.qd_right_rad_s = {0.05, -0.01, 0.0, -0.04, 0.0, 0.02, 0.0};
+  }
   CarryControlOutput out;
   controller.update(in, out);
   int k = 0;
@@ -41,7 +52,7 @@ void BM_ControlCycle(benchmark::State& state) {
   }
   state.counters["target_us"] = kTargetUs;
 }
-BENCHMARK(BM_ControlCycle)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ControlCycle)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_ArmCompliance(benchmark::State& state) {
   ArmCompliance arm(test::anthropomorphic_arm(Side::left));

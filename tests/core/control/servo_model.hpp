@@ -1,6 +1,6 @@
 #pragma once
-// A minimal model of a position-controlled, back-drivable servo arm for the control
-// tests (until sim/world's servo dynamics can be used): each joint is an independent
+// A minimal model of a position-controlled, back-drivable servo arm for the unit tests of
+// ArmCompliance (the in-world tests use sim/world's servos): each joint is an independent
 // inertia driven by a torque-limited PD position loop, tau = clamp(kp (goal - q) -
 // kd qdot, +-limit), plus the external wrench mapped through J^T and viscous friction.
 // Gravity and the coupling of the joints' inertias are left out on purpose: the tests

@@ -31,6 +31,9 @@ TEST(ArmCompliance, RejectsBadParams) {
   ArmComplianceParams q;
   q.lead_time_s = 0;
   EXPECT_THROW(ArmCompliance(anthropomorphic_arm(Side::left), q), std::invalid_argument);
+  ArmComplianceParams c;
+  c.compliant_damping_compensation = 1.5;
+  EXPECT_THROW(ArmCompliance(anthropomorphic_arm(Side::left), c), std::invalid_argument);
 }
 
 TEST(ArmCompliance, ActivationRowsSumToOne) {
@@ -308,6 +311,57 @@ TEST(ArmComplianceTaskStiffness, ConvergesAndIsDecoupled) {
               10.0 / p.task_stiffness[kZa], rz.final_displacement[kXa]);
   EXPECT_NEAR(rz.final_displacement[kZa], 10.0 / p.task_stiffness[kZa], 0.5 * 10.0 / p.task_stiffness[kZa]);
   EXPECT_LT(std::abs(rz.final_displacement[kXa]), 0.3 * std::abs(rz.final_displacement[kZa]));
+}
+
+TEST(ArmComplianceTaskStiffness, DampingCompensationOnlyForCompliantMotion) {
+  const Chain chain = test::anthropomorphic_arm(Side::left);
+  ArmComplianceParams p;
+  p.goal_mapping = GoalMapping::task_stiffness;
+  p.compliant_damping_compensation = 0.8;
+  const Vector7d q = carry_posture(Side::left);
+  const Eigen::Isometry3d T = forward_kinematics(chain, q);
+  Jacobian6 J(6, kIkDof);
+  jacobian(chain, q, J);
+  const Eigen::MatrixXd J_pinv = J.completeOrthogonalDecomposition().pseudoInverse();
+  auto goal_offset = [&](const Vector6d& hand_twist) {
+    ArmCompliance arm(chain, p);
+    ArmServoCommand cmd;
+    ArmComplianceStatus st;
+    const Vector7d qd = J_pinv * hand_twist;
+    arm.update(q, T, kCarryCompliance, cmd, st, Vector7d::Zero(), 0.001, qd);
+    return Vector7d(Eigen::Map<const Vector7d>(cmd.goal_rad.data()) - q);
+  };
+  const Vector7d rest = goal_offset(Vector6d::Zero());
+  Vector6d vx = Vector6d::Zero(), vz = Vector6d::Zero();
+  vx[kXa] = 0.1;  // the hand moving along the compliant x ...
+  vz[kZa] = 0.1;  // ... and along the stiff z
+  const Vector7d expected =
+      p.compliant_damping_compensation * p.servo_damping_nm_s_rad / p.servo_stiffness_nm_rad * (J_pinv * vx);
+  EXPECT_LT((goal_offset(vx) - rest - expected).norm(), 1e-6 * expected.norm());
+  EXPECT_LT((goal_offset(vz) - rest).norm(), 1e-9);
+}
+
+TEST(ArmComplianceTaskStiffness, GoalOffsetsMayUseTheServosFullEffort) {
+  // A goal offset is a torque with this mapping: it is capped where the servo's effort
+  // limit is (10 N m / 50 N m/rad = 0.2 rad here), not at one lead time's travel (0.1 rad).
+  const Chain chain = test::anthropomorphic_arm(Side::left);
+  ArmComplianceParams p;
+  p.goal_mapping = GoalMapping::task_stiffness;
+  p.servo_stiffness_nm_rad = 50;
+  ArmCompliance arm(chain, p);
+  const Vector7d q = carry_posture(Side::left);
+  Vector6d d = Vector6d::Zero();
+  d[kZa] = -0.3;  // a heavy load has pushed the hand far down
+  ArmServoCommand cmd;
+  ArmComplianceStatus st;
+  arm.update(q, displaced(forward_kinematics(chain, q), -d), kStiff, cmd, st);
+  double largest = 0;
+  for (int i = 0; i < kIkDof; ++i) {
+    const double offset = std::abs(cmd.goal_rad[i] - q[i]);
+    EXPECT_LE(offset, chain.joints[i].effort_limit / p.servo_stiffness_nm_rad + 1e-9) << i;
+    largest = std::max(largest, offset);
+  }
+  EXPECT_GT(largest, 1.5 * chain.joints[0].velocity_limit * p.lead_time_s);
 }
 
 }  // namespace
