@@ -470,6 +470,8 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
   in.q_right_rad = m.right_joints.position_rad;
   in.effort_left_nm = m.left_joints.effort_nm;
   in.effort_right_nm = m.right_joints.effort_nm;
+  in.qd_left_rad_s = m.left_joints.velocity_rad_s;
+  in.qd_right_rad_s = m.right_joints.velocity_rad_s;
   in.trunk_height_m = m.trunk.position;
   in.torso_yaw_rad = m.torso.position;
   in.T_torso_left_target = m.commanded[0];

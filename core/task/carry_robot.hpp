@@ -71,10 +71,17 @@ struct GripMonitorParams {
 // because the table's yaw is set by the human's small lateral pull at the robot's end.
 // Measured on parcours 1 (seed 1): a 1 cm / 0.02 rad dead range leaves the robot-side
 // legs 0.25 m off their goal (failure), 4 mm / 8 mrad 0.10 m, 2 mm / 4 mrad 0.07 m.
+// The brake margin lets the base keep up with the human: without it the base's speed is
+// capped at sqrt(2 a e) for a hand displacement e, and in the grasp posture the arms
+// reach only ~6 cm forward (nearly stretched), so the base made ~0.24 m/s and the human,
+// held back, slowed down (parcours 1 goal 62 s, parcours 2 134 s, mean force 35 N and
+// 23 N over seeds 1-2; with 0.1 m over seeds 1-10: 32 s and 93 s, 12 N and 9 N, 10/10
+// each). A yaw margin made the turns slower.
 inline CarryControllerParams carry_control_params() {
   CarryControllerParams params;
   params.base.dead_range_m = 0.002;
   params.base.dead_range_rad = 0.004;
+  params.base.brake_margin_m = 0.1;
   return params;
 }
 

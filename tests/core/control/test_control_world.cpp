@@ -100,6 +100,34 @@ TEST_P(ControlWorld, HumanDragsRobotToTheGoal) {
 
 INSTANTIATE_TEST_SUITE_P(Parcours, ControlWorld, ::testing::Values("parcours1", "parcours2"));
 
+// The carry task's base setting (core/task carry_control_params): small dead ranges and a
+// brake margin, so the base may drive at the human's pace from the few centimetres the
+// arms yield; the hands must still stay near the grasp pose when the human stops and turns.
+TEST(ControlWorld, HumanDragsAtTheirPaceWithABrakeMargin) {
+  CarryControllerParams control;
+  control.base.dead_range_m = 0.002;
+  control.base.dead_range_rad = 0.004;
+  control.base.brake_margin_m = 0.1;
+  const DragTrial plain = run_drag("parcours1", 200.0);
+  const DragTrial r = run_drag("parcours1", 200.0, control);
+  std::printf(
+      "parcours1 drag with a 0.1 m brake margin: walked %.1f s (without: %.1f s), max hand displacement %.3f "
+      "m "
+      "(drop %.3f m, hand line %.3f rad), force peak %.1f mean %.1f N (without: %.1f, %.1f N)\n",
+      r.walk_s, plain.walk_s, r.max_hand_displacement_m, r.max_hand_drop_m, r.max_hand_line_turn_rad,
+      r.score.peak_interaction_force_n, r.score.mean_interaction_force_n,
+      plain.score.peak_interaction_force_n, plain.score.mean_interaction_force_n);
+  EXPECT_EQ(r.invalid_cycles, 0);
+  EXPECT_FALSE(r.score.robot_lost_grip);
+  EXPECT_TRUE(r.human_phase == sim::HumanPhase::at_goal || r.human_phase == sim::HumanPhase::lower);
+  EXPECT_LT(r.walk_s, 0.7 * plain.walk_s);
+  EXPECT_LT(r.score.mean_interaction_force_n, 0.6 * plain.score.mean_interaction_force_n);
+  EXPECT_LT(r.max_hand_displacement_m, 0.1);  // measured 0.029 m
+  EXPECT_LT(r.max_hand_line_turn_rad, 0.15);
+  EXPECT_LT(r.max_hand_drop_m, 0.03);
+  EXPECT_EQ(r.score.collisions.size(), 0u);
+}
+
 // A force-driven drag: the human only holds their end up (no horizontal force); a
 // scripted pull at the table's far end leads it, first straight ahead, then with a
 // sideways share that turns it through 90 degrees, then lets go. Arm compliance and base
