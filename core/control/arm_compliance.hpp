@@ -83,6 +83,8 @@ struct ArmComplianceParams {
   // compliant directions (task_stiffness mapping; needs the measured joint velocities).
   // Near the grasp posture the arm is close to stretched, so the servos' damping, seen at
   // the hand through J+, resists a push in x far more than the pull-back spring does.
+  // 0.8 halves the resistance (test_compliance_world) but leaves the hands' drift lightly
+  // damped: in the carry, parcours 2 then timed out in the follow phase, so it is off there.
   double compliant_damping_compensation = 0.0;
   double joint_torque_floor_nm = 0.1;  // every servo keeps at least this limit [N m]
   // Load holding: the measured servo loads are explained by a hand wrench
