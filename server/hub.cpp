@@ -82,7 +82,7 @@ std::optional<std::string> Subscription::apply(std::string_view text) {
   for (const auto& t : list) topics_.push_back(t.get<std::string>());
   all_topics_ = std::find(topics_.begin(), topics_.end(), "*") != topics_.end();
   rate_hz_ = rate;
-  last_sent_s_.clear();
+  next_due_s_.clear();
   return std::nullopt;
 }
 
@@ -90,9 +90,22 @@ bool Subscription::accept(const std::string& topic, double now_s) {
   if (topic == "heartbeat") return true;
   if (!all_topics_ && std::find(topics_.begin(), topics_.end(), topic) == topics_.end()) return false;
   if (rate_hz_ <= 0.0) return true;
-  auto it = last_sent_s_.find(topic);
-  if (it != last_sent_s_.end() && now_s - it->second < 1.0 / rate_hz_) return false;
-  last_sent_s_[topic] = now_s;
+  // Sends keep to a grid of 1 / rate, and a message up to kEarlyFraction of a period
+  // early still counts for its slot: a source at exactly the requested rate arrives with
+  // wall-clock jitter (the live robot publishes after each cycle's work, 0-15 ms), and a
+  // strict "at least one period since the last send" dropped every message that came a
+  // hair early, leaving gaps of two periods.
+  constexpr double kEarlyFraction = 0.3;
+  const double period_s = 1.0 / rate_hz_;
+  const double early_s = kEarlyFraction * period_s;
+  auto it = next_due_s_.find(topic);
+  if (it == next_due_s_.end()) {
+    next_due_s_.emplace(topic, now_s + period_s);
+    return true;
+  }
+  if (now_s < it->second - early_s) return false;
+  // The next slot on the grid while the source keeps up; after a pause, a new grid.
+  it->second = now_s < it->second + period_s ? it->second + period_s : now_s + period_s;
   return true;
 }
 

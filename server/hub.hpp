@@ -83,7 +83,8 @@ class Subscription {
   /// Applies a client text message; returns the reason when it is not a valid request.
   std::optional<std::string> apply(std::string_view text);
   /// Whether a message on topic should be sent at time now_s (any monotonic clock, s);
-  /// records the send time when it returns true.
+  /// books the send when it returns true. The cap holds on average (sends keep to a
+  /// 1 / rate grid); a message arriving slightly early for its slot is not dropped.
   bool accept(const std::string& topic, double now_s);
   bool all_topics() const { return all_topics_; }
   const std::vector<std::string>& topics() const { return topics_; }
@@ -93,7 +94,7 @@ class Subscription {
   bool all_topics_ = true;
   std::vector<std::string> topics_;
   double rate_hz_ = 0.0;
-  std::map<std::string, double, std::less<>> last_sent_s_;
+  std::map<std::string, double, std::less<>> next_due_s_;  // per topic: the next send slot
 };
 
 }  // namespace cocarry::server

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <thread>
 
@@ -167,10 +168,34 @@ TEST(Subscription, RateCapPerTopic) {
   ASSERT_FALSE(s.apply(R"({"subscribe":["telemetry","camera"],"rate_hz":10})"));
   EXPECT_DOUBLE_EQ(s.rate_hz(), 10.0);
   int sent = 0;
-  for (int i = 0; i < 100; ++i) sent += s.accept("telemetry", i * 0.01);  // 100 Hz for 1 s
-  EXPECT_EQ(sent, 10);
-  EXPECT_TRUE(s.accept("camera", 0.5));  // its own budget
-  EXPECT_TRUE(s.accept("heartbeat", 0.99));
+  double last_s = 0, max_gap_s = 0;
+  for (int i = 0; i < 1000; ++i) {  // 100 Hz for 10 s
+    const double t = i * 0.01;
+    if (!s.accept("telemetry", t)) continue;
+    ++sent;
+    max_gap_s = std::max(max_gap_s, t - last_s);
+    last_s = t;
+  }
+  EXPECT_GE(sent, 100);  // 10 Hz on average ...
+  EXPECT_LE(sent, 101);
+  // ... and no gap longer than a period, plus one source interval at the slot's edge.
+  EXPECT_LE(max_gap_s, 0.1 + 0.01 + 1e-9);
+  EXPECT_TRUE(s.accept("camera", 5.0));  // its own budget
+  EXPECT_TRUE(s.accept("heartbeat", 9.99));
+}
+
+TEST(Subscription, ASourceAtTheCappedRateWithJitterLosesNothing) {
+  // The live robot publishes at 20 Hz on the wall clock, give or take a few ms.
+  Subscription s;
+  ASSERT_FALSE(s.apply(R"({"subscribe":["telemetry"],"rate_hz":20})"));
+  const double jitter_s[] = {0.0, -0.004, 0.003, -0.002, 0.006, -0.006, 0.001};
+  int sent = 0;
+  for (int i = 0; i < 200; ++i) sent += s.accept("telemetry", i * 0.05 + jitter_s[i % 7]);
+  EXPECT_EQ(sent, 200);
+  // After a pause the grid restarts: no burst of catch-up sends.
+  EXPECT_TRUE(s.accept("telemetry", 20.0));
+  EXPECT_FALSE(s.accept("telemetry", 20.02));
+  EXPECT_TRUE(s.accept("telemetry", 20.05));
 }
 
 TEST(Subscription, RejectsMalformedRequestsAndKeepsTheOldOne) {
