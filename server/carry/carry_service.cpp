@@ -42,7 +42,9 @@ class CarryService::Observer final : public sim::TrialObserver {
   Observer(CarryService& service, std::int64_t id, std::shared_ptr<std::atomic<bool>> cancel, bool live)
       : service_(service), id_(id), cancel_(std::move(cancel)), live_(live) {}
 
-  bool cancel_requested() override { return cancel_->load() || service_.stopping_.load(); }
+  bool cancel_requested() override { return cancel_->load(); }
+  // A server shutdown does not wait for the safe stop of a simulated robot.
+  bool abort_requested() override { return service_.stopping_.load(); }
 
   void on_phase(const std::string& phase, double /*t_s*/) override {
     progress_ = std::max(progress_, phase_progress(phase));

@@ -38,11 +38,12 @@ struct CarryServiceParams {
   std::filesystem::path data_dir = "data";  // holds cocarry.sqlite3
   int fast_workers = 0;                     // threads for fast tasks and trials; 0 = one per core
   double realtime_pace = 1.0;               // the live robot's pace (1 = wall clock)
-  // Telemetry rate of the live robot in robot time; above 20 Hz because the runner emits
-  // on control cycles (10 ms), so a 20 Hz request can leave 60 ms gaps.
-  double live_telemetry_hz = 25.0;
+  // Telemetry rate of the live robot in robot time (the runner emits on the k / rate grid
+  // of its 10 ms control cycles, so 20 Hz is a steady 50 ms).
+  double live_telemetry_hz = 20.0;
   double idle_telemetry_hz = 1.0;   // rate of the idle snapshot while the live robot waits
-  double shutdown_timeout_s = 2.0;  // running tasks still running after this are failed
+  double shutdown_timeout_s = 2.0;  // running tasks still running after this are failed (a trial
+                                    // aborts within ~20 ms, so this is a backstop)
   bool warm_up_model = true;        // learn the table model at start (GET /api/surfels?map=model)
 };
 

@@ -107,12 +107,18 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
   track_ms.reserve(static_cast<std::size_t>(config.max_sim_time_s * config.camera_rate_hz) + 16);
   const int physics_per_control =
       std::max(1, static_cast<int>(std::lround(world_params.physics_rate_hz / config.control_rate_hz)));
-  const double telemetry_period_s = 1.0 / config.telemetry_rate_hz;
-  double next_telemetry_s = 0;
+  // Telemetry on the sample grid k / rate (not by adding periods, whose rounding against
+  // the 10 ms control steps left 60 ms gaps at 20 Hz).
+  SampleClock telemetry_clock(config.telemetry_rate_hz);
+  bool aborted = false;
   std::string phase_name;
   double done_at_s = -1;
   const double settle_after_done_s = 3.0;  // the human lets go and steps back
 
+  auto pace_origin = std::chrono::steady_clock::now();  // wall time of sim time 0 when paced
+  // Paced trials catch up at most this much lag (two control cycles at 100 Hz, pace 1).
+  const auto max_pace_lag = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(2.0 / (config.control_rate_hz * std::max(config.pace, 1e-9))));
   while (world.now_s() < config.max_sim_time_s) {
     world.fill_ground_truth(truth);
     scene.update(truth);
@@ -133,20 +139,42 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
       phase_name = current;
       if (observer) observer->on_phase(current, world.now_s());
     }
-    if (observer && world.now_s() >= next_telemetry_s) {
-      next_telemetry_s += telemetry_period_s;
+    if (observer && telemetry_clock.due(world.now_s())) {
       observer->on_telemetry(
           {snap, truth, world.score(), camera.frames_rendered() > 0 ? &robot.last_frame() : nullptr});
     }
     if (observer && observer->cancel_requested()) robot.cancel();
+    if (observer && observer->abort_requested()) {
+      aborted = true;
+      break;
+    }
     if (robot.finished()) {
+      // A failed task is over once the robot stopped safely; a finished carry is scored
+      // after the human has let go and stepped back.
+      if (robot.state().phase == CarryPhase::failed) break;
       if (done_at_s < 0) done_at_s = world.now_s();
       if (world.now_s() - done_at_s >= settle_after_done_s) break;
     }
     for (int i = 0; i < physics_per_control; ++i) world.step();
     if (config.pace > 0) {
-      const auto due = wall_start + std::chrono::duration<double>(world.now_s() / config.pace);
-      std::this_thread::sleep_until(due);
+      auto due = pace_origin + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                   std::chrono::duration<double>(world.now_s() / config.pace));
+      // Behind the wall clock (a slow cycle, e.g. the first one): go on one control
+      // period from now instead of rushing through the backlog, which a watcher sees as
+      // a burst of telemetry.
+      if (const auto now = std::chrono::steady_clock::now(); now - due > max_pace_lag) {
+        const auto resume =
+            now + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                      std::chrono::duration<double>(1.0 / (config.control_rate_hz * config.pace)));
+        pace_origin += resume - due;
+        due = resume;
+      }
+      // Sleep in slices so an abort is seen while a slow pace waits.
+      while (!aborted && std::chrono::steady_clock::now() < due) {
+        std::this_thread::sleep_until(std::min(due, std::chrono::steady_clock::now() + kAbortPollWall));
+        aborted = observer && observer->abort_requested();
+      }
+      if (aborted) break;
     }
   }
   if (!result.phases.empty()) result.phases.back().end_s = world.now_s();
@@ -173,9 +201,11 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
     result.tracker.ms_p95 = percentile(track_ms, 0.95);
   }
   const bool robot_done = state.phase == CarryPhase::done;
-  result.success = robot_done && score.success;
+  result.success = !aborted && robot_done && score.success;
   if (!result.success) {
-    if (!state.failure.empty())
+    if (aborted)
+      result.failure = kAbortedFailure;
+    else if (!state.failure.empty())
       result.failure = state.failure;
     else if (!is_terminal(state.phase))
       result.failure = "time limit reached in phase " + std::string(to_string(state.phase));

@@ -4,6 +4,7 @@
 // fast as the machine allows or paced to the wall clock; a seed and the configuration
 // fix the result.
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 
@@ -39,15 +40,25 @@ struct TrialTelemetry {
   const RgbdFrame* frame;  // the latest camera frame, or nullptr
 };
 
+// Called on the trial's thread. cancel_requested() and abort_requested() are polled every
+// control cycle and, while a paced trial sleeps, at least every kAbortPollWall.
 class TrialObserver {
  public:
   virtual ~TrialObserver() = default;
+  // The user's cancel: the robot stops safely (safe stop, simulated to its end).
   virtual bool cancel_requested() { return false; }
+  // Stop the trial now, e.g. the server is shutting down: run_trial returns within one
+  // control cycle or one poll of the pacing sleep, with failure kAbortedFailure and the
+  // world left where it was.
+  virtual bool abort_requested() { return false; }
   virtual void on_telemetry(const TrialTelemetry& /*telemetry*/) {}
   virtual void on_phase(const std::string& /*phase*/, double /*t_s*/) {}
   // Every camera frame the robot processed, with the ground truth it was rendered from.
   virtual void on_frame(const RgbdFrame& /*frame*/, const WorldGroundTruth& /*truth*/) {}
 };
+
+inline constexpr std::chrono::milliseconds kAbortPollWall{20};
+inline constexpr const char* kAbortedFailure = "aborted";
 
 // Throws std::invalid_argument for an invalid configuration (rates, sizes).
 TrialResult run_trial(const TrialConfig& config, TrialObserver* observer = nullptr);

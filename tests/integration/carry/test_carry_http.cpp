@@ -12,7 +12,7 @@ namespace {
 using nlohmann::json;
 
 class CarryHttpTest : public ::testing::Test {
- protected:
+ public:
   void SetUp() override { server_ = std::make_unique<ServerProcess>(data_); }
   void TearDown() override {
     server_.reset();
@@ -68,38 +68,67 @@ TEST_F(CarryHttpTest, CancelRealtimeCarry) {
   EXPECT_EQ(request(port(), "POST", "/api/tasks/" + std::to_string(id) + "/cancel").status, 409);
 }
 
+// Connects to /ws (optionally sending a subscription), submits a realtime carry and
+// collects the robot-time stamps of its first `n` telemetry messages.
+struct LiveTelemetry {
+  std::vector<double> stamps;
+  bool running_event = false;
+};
+LiveTelemetry watch_live_carry(CarryHttpTest& test, const std::string& subscription, std::size_t n);
+
+// >= 20 Hz of robot time (realtime pace maps it to the wall clock); a slow reader may
+// lose old messages, so allow one drop per run of messages.
+int long_gaps(const std::vector<double>& stamps) {
+  int gaps = 0;
+  for (std::size_t i = 1; i < stamps.size(); ++i) gaps += stamps[i] - stamps[i - 1] > 0.05 + 1e-6;
+  return gaps;
+}
+
 TEST_F(CarryHttpTest, WebSocketStreamsLiveTelemetryAndTaskEvents) {
+  const LiveTelemetry live = watch_live_carry(*this, "", 40);
+  EXPECT_TRUE(live.running_event);
+  ASSERT_EQ(live.stamps.size(), 40u);
+  EXPECT_LE(long_gaps(live.stamps), 1);
+}
+
+TEST_F(CarryHttpTest, WebSocketTelemetryAtARequested20HzIsSteady) {
+  const LiveTelemetry live =
+      watch_live_carry(*this, R"({"subscribe":["telemetry","task"],"rate_hz":20})", 40);
+  ASSERT_EQ(live.stamps.size(), 40u);
+  int gaps = long_gaps(live.stamps);
+  std::printf("20 Hz subscription: %d gaps longer than 50 ms in %zu messages\n", gaps, live.stamps.size());
+  EXPECT_LE(gaps, 1);
+  // And the cap holds: no two messages closer than 40 ms of robot time.
+  for (std::size_t i = 1; i < live.stamps.size(); ++i) EXPECT_GT(live.stamps[i] - live.stamps[i - 1], 0.04);
+}
+
+LiveTelemetry watch_live_carry(CarryHttpTest& test, const std::string& subscription, std::size_t n) {
   namespace beast = boost::beast;
   boost::asio::io_context io;
   boost::asio::ip::tcp::resolver resolver(io);
   beast::websocket::stream<beast::tcp_stream> ws(io);
-  beast::get_lowest_layer(ws).connect(resolver.resolve("127.0.0.1", port()));
+  beast::get_lowest_layer(ws).connect(resolver.resolve("127.0.0.1", test.port()));
   ws.handshake("127.0.0.1", "/ws");
-  const std::int64_t id = submit({{"parcours", "parcours1"}, {"pace", "realtime"}, {"max_sim_time_s", 1000}});
-  std::vector<double> stamps;
-  bool running_event = false;
-  const auto until = Clock::now() + std::chrono::seconds(40);
-  while (stamps.size() < 40 && Clock::now() < until) {
-    beast::get_lowest_layer(ws).expires_after(std::chrono::seconds(10));
+  if (!subscription.empty()) ws.write(boost::asio::buffer(subscription));
+  const std::int64_t id =
+      test.submit({{"parcours", "parcours1"}, {"pace", "realtime"}, {"max_sim_time_s", 1000}});
+  LiveTelemetry out;
+  const auto until = Clock::now() + std::chrono::seconds(60);
+  while (out.stamps.size() < n && Clock::now() < until) {
+    beast::get_lowest_layer(ws).expires_after(std::chrono::seconds(30));
     beast::flat_buffer buffer;
     ws.read(buffer);
     const json m = json::parse(beast::buffers_to_string(buffer.data()));
-    if (m.at("topic") == "task" && m.at("id") == id && m.at("state") == "running") running_event = true;
-    if (m.at("topic") == "telemetry" && m.at("task") == id) {
-      stamps.push_back(m.at("t").get<double>());
+    if (m.at("topic") == "task" && m.at("id") == id && m.at("state") == "running") out.running_event = true;
+    if (m.at("topic") == "telemetry" && m.value("task", json()) == id) {
+      out.stamps.push_back(m.at("t").get<double>());
       EXPECT_TRUE(m.contains("base") && m.contains("wheels") && m.contains("table") && m.contains("human"));
     }
   }
-  EXPECT_TRUE(running_event);
-  ASSERT_EQ(stamps.size(), 40u);
-  // >= 20 Hz of robot time (realtime pace maps it to the wall clock); a slow reader may
-  // lose old messages, so allow one drop per run of messages.
-  int long_gaps = 0;
-  for (std::size_t i = 1; i < stamps.size(); ++i) long_gaps += stamps[i] - stamps[i - 1] > 0.05 + 1e-6;
-  EXPECT_LE(long_gaps, 1);
-  EXPECT_EQ(request(port(), "POST", "/api/tasks/" + std::to_string(id) + "/cancel").status, 200);
+  EXPECT_EQ(request(test.port(), "POST", "/api/tasks/" + std::to_string(id) + "/cancel").status, 200);
   beast::error_code ec;
   ws.close(beast::websocket::close_code::normal, ec);
+  return out;
 }
 
 TEST_F(CarryHttpTest, ThreeTrialExperiment) {
@@ -129,6 +158,22 @@ TEST_F(CarryHttpTest, HistorySurvivesRestart) {
   EXPECT_EQ(after.at("state"), before.at("state"));
   EXPECT_EQ(after.at("result"), before.at("result"));
   EXPECT_EQ(request(port(), "GET", "/api/tasks").json().at("total"), 1);
+}
+
+TEST_F(CarryHttpTest, SigtermWithARunningRealtimeCarryExitsCleanlyAtOnce) {
+  const std::int64_t id = submit({{"parcours", "parcours1"}, {"pace", "realtime"}, {"max_sim_time_s", 1000}});
+  ASSERT_EQ(wait_not(id, "queued").at("state"), "running");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // well inside the paced trial
+  const auto t0 = Clock::now();
+  const int code = server_->stop(SIGTERM);
+  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::printf("SIGTERM with a running realtime carry: exit %d after %.3f s\n", code, seconds);
+  EXPECT_EQ(code, 0);
+  EXPECT_LT(seconds, 2.0);
+  server_ = std::make_unique<ServerProcess>(data_);
+  const json t = request(port(), "GET", "/api/tasks/" + std::to_string(id)).json();
+  EXPECT_EQ(t.at("state"), "failed");
+  EXPECT_EQ(t.at("error"), "server stopped while the task was running");
 }
 
 TEST_F(CarryHttpTest, TaskRunningAtSigkillFailsWithAReason) {

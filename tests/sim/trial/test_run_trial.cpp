@@ -1,6 +1,7 @@
 // Trials of the whole system: world, ray-cast sensors and core's robot loop.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 
 #include "sim/trial/run_trial.hpp"
@@ -71,6 +72,31 @@ TEST(Trial, CancelStopsSafely) {
   EXPECT_FALSE(r.success);
   EXPECT_EQ(r.failure, "canceled by the user");
   EXPECT_LT(r.sim_time_s, 20.0);
+}
+
+TEST(Trial, AbortEndsAPacedTrialMidSleep) {
+  // At pace 0.01 one 10 ms control cycle takes a second of wall time; an abort asked for
+  // 50 ms after the first cycle must not wait for that second to end.
+  using Clock = std::chrono::steady_clock;
+  class Abort : public TrialObserver {
+   public:
+    void on_telemetry(const TrialTelemetry&) override {
+      if (!started) first_cycle = Clock::now(), started = true;
+    }
+    bool abort_requested() override {
+      return started && Clock::now() - first_cycle > std::chrono::milliseconds(50);
+    }
+    bool started = false;
+    Clock::time_point first_cycle;
+  } abort;
+  TrialConfig config = short_trial(60.0, 1);
+  config.pace = 0.01;
+  const TrialResult r = run_trial(config, &abort);
+  const double after_first_cycle_s = std::chrono::duration<double>(Clock::now() - abort.first_cycle).count();
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.failure, kAbortedFailure);
+  EXPECT_LE(r.sim_time_s, 0.011);
+  EXPECT_LT(after_first_cycle_s, 0.5);  // not the second the paced cycle would take
 }
 
 TEST(Trial, RejectsBadConfiguration) {
