@@ -78,6 +78,9 @@ const std::vector<std::pair<std::string_view, HumanField>>& human_fields() {
       {"hold_too_low_duration_s", &H::hold_too_low_duration_s},
       {"drag_too_hard", &H::drag_too_hard},
       {"drag_speed_factor", &H::drag_speed_factor},
+      {"wait_for_regrasp", &H::wait_for_regrasp},
+      {"walk_away_at_s", &H::walk_away_at_s},
+      {"walk_away_speed_m_s", &H::walk_away_speed_m_s},
   };
   return fields;
 }

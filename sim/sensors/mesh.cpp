@@ -7,6 +7,22 @@
 
 namespace cocarry::sim {
 
+Rgb8 texture_square_color(const CheckerTexture& t, int i, int j) {
+  if (t.mosaic_seed == 0) return ((i + j) & 1) ? t.light : t.dark;
+  // splitmix-style mixing of (i, j, seed): neighbouring squares get unrelated shades.
+  std::uint64_t h = (static_cast<std::uint64_t>(static_cast<std::uint32_t>(i)) << 32) ^
+                    static_cast<std::uint32_t>(j) ^
+                    (static_cast<std::uint64_t>(t.mosaic_seed) * 0x9e3779b97f4a7c15ull);
+  h = (h ^ (h >> 30)) * 0xbf58476d1ce4e5b9ull;
+  h = (h ^ (h >> 27)) * 0x94d049bb133111ebull;
+  h ^= h >> 31;
+  const int level = static_cast<int>(h & 3u);
+  auto mix = [level](std::uint8_t a, std::uint8_t b) {
+    return static_cast<std::uint8_t>((a * (3 - level) + b * level + 1) / 3);
+  };
+  return {mix(t.dark.r, t.light.r), mix(t.dark.g, t.light.g), mix(t.dark.b, t.light.b)};
+}
+
 namespace {
 
 void add_triangle(Mesh& m, int a, int b, int c, Rgb8 color, std::uint8_t textured = 0) {

@@ -26,7 +26,14 @@ struct CheckerTexture {
   int squares_y = 5;
   Rgb8 dark{20, 20, 20};
   Rgb8 light{235, 235, 235};
+  // 0: a checker (the squares alternate dark and light). Otherwise a mosaic: each square
+  // takes one of four shades from dark to light, from a hash of its indices and this
+  // seed: a print without repeats, on which features can be matched.
+  std::uint32_t mosaic_seed = 0;
 };
+
+// The shade of square (i, j) of a texture.
+Rgb8 texture_square_color(const CheckerTexture& texture, int i, int j);
 
 struct Mesh {
   std::vector<Eigen::Vector3f> vertices_m;

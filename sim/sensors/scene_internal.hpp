@@ -62,8 +62,7 @@ inline SurfaceSample surface_at(const SceneImpl& s, unsigned inst_id, unsigned g
     const CheckerTexture& tx = rec.mesh.texture;
     const int i = static_cast<int>(std::floor((p.x() - tx.origin_m.x()) / tx.square_m));
     const int j = static_cast<int>(std::floor((p.y() - tx.origin_m.y()) / tx.square_m));
-    if (i >= 0 && j >= 0 && i < tx.squares_x && j < tx.squares_y)
-      out.albedo = ((i + j) & 1) ? tx.light : tx.dark;
+    if (i >= 0 && j >= 0 && i < tx.squares_x && j < tx.squares_y) out.albedo = texture_square_color(tx, i, j);
   }
   return out;
 }

@@ -1,5 +1,6 @@
 #include "sim/sensors/sim_devices.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -34,6 +35,10 @@ DeviceStatus SimRgbdCamera::read(RgbdFrame& frame) {
   if (!clock_.due(now)) return DeviceStatus::no_data;
   last_T_world_camera_ = pose_();
   renderer_.render(scene_, last_T_world_camera_, now, clock_.sample_index(), frame);
+  if (covered_) {
+    std::fill(frame.rgb.begin(), frame.rgb.end(), std::uint8_t{0});
+    std::fill(frame.depth_m.begin(), frame.depth_m.end(), 0.0f);
+  }
   ++frames_;
   return DeviceStatus::ok;
 }

@@ -39,6 +39,11 @@ class SimRgbdCamera final : public RgbdCamera {
                 PoseSource T_world_camera, double rate_hz = 30.0);
   DeviceStatus read(RgbdFrame& frame) override;
 
+  // A staged fault: while covered (a hand or a cloth over the lens) frames keep coming
+  // at the camera's rate, black and without depth, as a Kinect delivers them.
+  void set_covered(bool covered) { covered_ = covered; }
+  bool covered() const { return covered_; }
+
   // Ground truth of the last frame returned by read() (sim only).
   const Eigen::Isometry3d& last_T_world_camera() const { return last_T_world_camera_; }
   std::uint64_t frames_rendered() const { return frames_; }
@@ -52,6 +57,7 @@ class SimRgbdCamera final : public RgbdCamera {
   SampleClock clock_;
   Eigen::Isometry3d last_T_world_camera_ = Eigen::Isometry3d::Identity();
   std::uint64_t frames_ = 0;
+  bool covered_ = false;
 };
 
 class SimLaserScanner final : public LaserScanner {

@@ -87,6 +87,7 @@ WorldScene::WorldScene(const WorldGroundTruth& gt, const WorldSceneParams& param
       mesh.texture.squares_y = static_cast<int>(std::ceil(s.y() / params.table_pattern_m));
       mesh.texture.dark = to_rgb8(part.rgb);
       mesh.texture.light = params.table_top_color2;
+      mesh.texture.mosaic_seed = params.table_mosaic_seed;
     }
     table_bodies_.push_back(scene_.add_body(mesh, part.T_world_part));
   }

@@ -40,6 +40,10 @@ const char* to_string(HumanPhase phase) {
       return "release";
     case HumanPhase::done:
       return "done";
+    case HumanPhase::set_down:
+      return "set_down";
+    case HumanPhase::walk_away:
+      return "walk_away";
   }
   return "?";
 }
@@ -90,7 +94,8 @@ HumanGuide::HumanGuide(const Parcours& parcours, const HumanParams& params,
       params_(params),
       grasp_table_(grasp_table),
       table_height_m_(table_height_m),
-      walk_start_s_(std::numeric_limits<double>::quiet_NaN()) {
+      walk_start_s_(std::numeric_limits<double>::quiet_NaN()),
+      dragging_(params.drag_too_hard) {
   double speed = parcours.human_speed_m_s * params.speed_scale;
   double turn = parcours.human_turn_rate_rad_s * params.speed_scale;
   if (params.drag_too_hard) {
@@ -143,13 +148,18 @@ HumanAction HumanGuide::step(const HumanPerception& in, double dt_s) {
       if ((std::abs(in.table_pitch_rad) < params_.level_tolerance_rad && in_phase > 0.5) ||
           in_phase > params_.partner_timeout_s) {
         enter(HumanPhase::walk);
-        walk_start_s_ = in.now_s;
+        if (std::isnan(walk_start_s_)) walk_start_s_ = in.now_s;  // not again after a regrasp
       }
       break;
     case HumanPhase::walk: {
+      if (params_.wait_for_regrasp && !in.robot_grasped) {
+        dragging_ = false;  // they noticed
+        enter(HumanPhase::set_down);
+        break;
+      }
       // Interaction force of the previous step decides how fast they dare to go on.
       double rate = 1.0;
-      if (!params_.drag_too_hard) {
+      if (!dragging_) {
         const Eigen::Vector3d f = desired_prev_[0] - in.grasp_world[0] + desired_prev_[1] - in.grasp_world[1];
         const double lag = 0.5 * std::hypot(f.x(), f.y());
         const double force = 2 * params_.hand_stiffness_n_m * lag;
@@ -158,6 +168,8 @@ HumanAction HumanGuide::step(const HumanPerception& in, double dt_s) {
         if (lag > params_.max_lag_m ||
             std::abs(wrap(in.table_yaw_rad - ref_.yaw_rad)) > params_.max_yaw_lag_rad)
           rate = 0;
+        // The route was planned at the dragging speed; walk it at their normal one.
+        if (params_.drag_too_hard) rate /= params_.drag_speed_factor;
       }
       const Pose2 before = reference_at(t_ref_);
       t_ref_ = std::min(total_s_, t_ref_ + rate * dt_s);
@@ -170,9 +182,24 @@ HumanAction HumanGuide::step(const HumanPerception& in, double dt_s) {
         const double sag = smooth(a) - smooth(a - params_.hold_too_low_duration_s);
         lift_ = params_.lift_height_m - params_.hold_too_low_drop_m * sag;
       }
-      if (t_ref_ >= total_s_) enter(HumanPhase::at_goal);
+      if (params_.walk_away_at_s >= 0 && t_walk >= params_.walk_away_at_s) {
+        away_direction_ = Eigen::Vector2d(std::cos(in.table_yaw_rad), std::sin(in.table_yaw_rad));
+        enter(HumanPhase::walk_away);
+      } else if (t_ref_ >= total_s_) {
+        enter(HumanPhase::at_goal);
+      }
       break;
     }
+    case HumanPhase::set_down: {
+      const double u = in_phase / params_.lower_duration_s;
+      lift_ = lift_from_ * (1.0 - smooth(u));
+      if (u >= 1 && in.own_legs_on_floor) enter(HumanPhase::wait_for_grasp);
+      break;
+    }
+    case HumanPhase::walk_away:
+      away_m_ += params_.walk_away_speed_m_s * dt_s;
+      has_prev_ = false;
+      return act;  // not holding
     case HumanPhase::at_goal: {
       const Eigen::Vector2d goal(parcours_.goal.table.x_m, parcours_.goal.table.y_m);
       if ((in.table_center - goal).norm() < 0.5 * parcours_.goal.tolerance_m ||

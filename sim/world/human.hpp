@@ -7,7 +7,9 @@
 // interaction force exceeds their comfort level, and lower the table at the goal.
 // The paper's failure cases are staged by parameters: `hold_too_low_*` (the human sags
 // while walking, so a pitch-based lowering detector fires early) and `drag_too_hard` (the
-// human ignores the table's resistance and walks faster, so the robot's grip slips).
+// human ignores the table's resistance and walks faster, so the robot's grip slips; they
+// set their end down and wait while the robot regrasps); `walk_away_at_s` stages an
+// unrecoverable one (the human lets go and leaves).
 
 #include <Eigen/Geometry>
 #include <array>
@@ -42,12 +44,32 @@ struct HumanParams {
   double hold_too_low_drop_m = 0.0;
   double hold_too_low_at_s = 5.0;
   double hold_too_low_duration_s = 4.0;
-  // Failure case "drags too hard": no slowing down or waiting, walking faster.
+  // Failure case "drags too hard": no slowing down or waiting, walking faster, until the
+  // robot's grip slips off (then they noticed and walk normally).
   bool drag_too_hard = false;
   double drag_speed_factor = 2.0;
+  // When the robot lets go of its end while walking, they stop and set their end down
+  // too, wait for the robot to grasp again, lift again and walk on.
+  bool wait_for_regrasp = true;
+  // Failure case "lets go and walks away" (unrecoverable): `walk_away_at_s` after the
+  // first step they let go of the table and walk on without it at walk_away_speed_m_s.
+  // Negative: never.
+  double walk_away_at_s = -1.0;
+  double walk_away_speed_m_s = 0.8;
 };
 
-enum class HumanPhase { wait_for_grasp, lift, wait_for_partner, walk, at_goal, lower, release, done };
+enum class HumanPhase {
+  wait_for_grasp,
+  lift,
+  wait_for_partner,
+  walk,
+  at_goal,
+  lower,
+  release,
+  done,
+  set_down,  // the robot let go while walking: set their end down (then wait_for_grasp)
+  walk_away,
+};
 const char* to_string(HumanPhase phase);
 
 // One piece of the reference: a straight move or a turn in place.
@@ -102,6 +124,8 @@ class HumanGuide {
   const std::vector<RouteSegment>& segments() const { return segments_; }
   double route_duration_s() const { return total_s_; }
   double distance_walked_m() const { return walked_m_; }
+  // Since letting go in walk_away: how far they walked off, in the world (x, y).
+  Eigen::Vector2d away_displacement_m() const { return away_m_ * away_direction_; }
 
  private:
   Pose2 reference_at(double t) const;
@@ -121,6 +145,9 @@ class HumanGuide {
   std::array<Eigen::Vector3d, 2> desired_prev_{};
   bool has_prev_ = false;
   double walked_m_ = 0;
+  bool dragging_ = false;  // drag_too_hard until the robot's grip slipped
+  double away_m_ = 0;
+  Eigen::Vector2d away_direction_ = Eigen::Vector2d::UnitX();
 };
 
 }  // namespace cocarry::sim

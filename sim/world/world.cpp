@@ -395,9 +395,12 @@ void World::check_collisions() {
   // The human stands in front of their end of the table.
   const Eigen::Vector3d hp =
       0.5 * (table_.point_world(grasp_points_.human[0]) + table_.point_world(grasp_points_.human[1]));
-  if (human_.phase() != HumanPhase::done) {
+  if (human_.phase() == HumanPhase::walk_away) {
+    human_position_ = left_table_at_ + human_.away_displacement_m();
+  } else if (human_.phase() != HumanPhase::done) {
     const double yaw = table_.yaw_rad();
     human_position_ = hp.head<2>() + 0.3 * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
+    left_table_at_ = human_position_;
   }
   const double hr = params_.human_radius_m;
   std::size_t k = 0;
@@ -546,13 +549,18 @@ void World::fill_ground_truth(WorldGroundTruth& out) const {
 
   // Human: standing in front of their end, facing along the table; legs swing with the walk.
   HumanGroundTruth& h = out.human;
-  const double yaw = table_.yaw_rad();
+  const bool walked_away = human_.phase() == HumanPhase::walk_away;
+  const Eigen::Vector2d away = human_.away_displacement_m();
+  const double yaw = walked_away && away.norm() > 0 ? std::atan2(away.y(), away.x()) : table_.yaw_rad();
   h.T_world_human = Eigen::Isometry3d::Identity();
   h.T_world_human.translation() = Eigen::Vector3d(human_position_.x(), human_position_.y(), 0.0);
   h.T_world_human.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  for (int i = 0; i < 2; ++i) h.hand_world_m[i] = table_.point_world(grasp_points_.human[i]);
+  for (int i = 0; i < 2; ++i)
+    h.hand_world_m[i] =
+        walked_away ? Eigen::Vector3d(h.T_world_human * Eigen::Vector3d(0.05, i == 0 ? 0.25 : -0.25, 0.8))
+                    : table_.point_world(grasp_points_.human[i]);
   h.parts.resize(7);
-  const double stride = 0.15 * std::sin(human_.distance_walked_m() / 0.6 * M_PI);
+  const double stride = 0.15 * std::sin((human_.distance_walked_m() + away.norm()) / 0.6 * M_PI);
   auto part = [&](int i, const char* name, Shape shape, const Eigen::Isometry3d& T_human_part) {
     h.parts[i].name = name;
     h.parts[i].shape = shape;

@@ -212,6 +212,7 @@ class World {
   std::vector<std::uint8_t> in_contact_;
   std::int64_t collision_every_steps_ = 10;
   Eigen::Vector2d human_position_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d left_table_at_ = Eigen::Vector2d::Zero();  // where they stood when walking away
 
   WorldScore score_;
   std::size_t next_waypoint_ = 0;
