@@ -82,6 +82,12 @@ bool step_carry(CarryState& state, const CarryObservations& obs, const CarryPara
   }
   // Losing the grip while the table is held is checked before tracking: regrasping
   // realigns to the table anyway.
+  if (!holds_table(before) || obs.partner_present || state.partner_seen_s < 0) {
+    state.partner_seen_s = obs.t_s;
+  } else if (obs.t_s - state.partner_seen_s > params.partner_lost_s) {
+    fail(state, "the partner let go of the table and left", obs.t_s);
+    return true;
+  }
   if (holds_table(before) && obs.grip_lost) {
     if (before == CarryPhase::lower) {
       // Setting the table down anyway: its end is on the floor, so let go.

@@ -9,8 +9,10 @@
 //             that time returns to follow (the human held the table too low, seed VII);
 //           grip lost: regrasp (stop, open, realign, close) -> wait_lift; while
 //             lowering, the table is being set down anyway: release;
-//           tracking lost: relocalize (hold still, global registration) -> the phase it
-//             interrupted;
+//           tracking lost: relocalize (global registration; a held table is still
+//             followed by touch) -> the phase it interrupted;
+//           the partner gone from the far end of a held table: they let go and left,
+//             which the robot cannot mend;
 //           anything unrecoverable or a timeout: safe_stop (base stopped, table lowered,
 //             grippers opened) -> failed, with a reason.
 
@@ -43,6 +45,7 @@ bool is_terminal(CarryPhase phase);
 struct CarryObservations {
   double t_s = 0;
   bool partner_ready = false;     // a confirmed person track stands at the far side of the table
+  bool partner_present = false;   // a person track at the far end of the table (moving or not)
   bool table_tracked = false;     // the tracker has a valid table pose this cycle
   bool tracking_lost = false;     // the tracker's verdict: registration failed
   bool table_lifted = false;      // lift detector state: far end lifted by the human
@@ -69,6 +72,8 @@ struct CarryParams {
   double release_timeout_s = 10.0;
   double relocalize_timeout_s = 10.0;
   int max_regrasps = 3;
+  // A held table with nobody at its far end for this long: the partner let go and left.
+  double partner_lost_s = 2.0;
 };
 
 struct CarryState {
@@ -77,6 +82,7 @@ struct CarryState {
   CarryPhase interrupted = CarryPhase::approach;  // where relocalize returns to
   int regrasps = 0;
   double lowered_since_s = -1;  // when the robot's end was set down in `lower` (-1: not yet)
+  double partner_seen_s = -1;   // last time the partner was at the far end of a held table
   std::string failure;          // set when the task ends in failed (or is heading there)
   bool canceled = false;
 };

@@ -102,6 +102,7 @@ TEST(CarryStateMachine, ReleasesOnlyAfterTheTableSettledDown) {
   state.phase = CarryPhase::lower;
   state.phase_start_s = 0;
   CarryObservations obs;
+  obs.partner_present = true;
   // Lowering the robot's end takes a while; the settle time counts from its end.
   for (double t = 0; t < 10.0; t += 0.1) {
     obs.t_s = t;
@@ -118,6 +119,7 @@ TEST(CarryStateMachine, LiftDuringSettleResumesTheCarry) {
   CarryState state;
   state.phase = CarryPhase::lower;
   CarryObservations obs;
+  obs.partner_present = true;
   obs.lower_complete = true;
   obs.t_s = 1.0;
   step_carry(state, obs, params);
@@ -126,6 +128,37 @@ TEST(CarryStateMachine, LiftDuringSettleResumesTheCarry) {
   step_carry(state, obs, params);
   EXPECT_EQ(state.phase, CarryPhase::lift);
   EXPECT_LT(state.lowered_since_s, 0.0);
+}
+
+TEST(CarryStateMachine, PartnerGoneFromAHeldTableIsUnrecoverable) {
+  CarryParams params;
+  params.partner_lost_s = 2.0;
+  CarryState state;
+  state.phase = CarryPhase::follow;
+  CarryObservations obs;
+  obs.table_lifted = true;
+  obs.partner_present = true;
+  double t = 0;
+  for (; t < 10.0; t += 0.1) {
+    obs.t_s = t;
+    // Present at first, missed now and then (as a laser tracker does), then gone at 5 s.
+    obs.partner_present = t < 5.0 && static_cast<int>(t * 10) % 7 != 0;
+    step_carry(state, obs, params);
+    if (state.phase != CarryPhase::follow) break;
+  }
+  EXPECT_EQ(state.phase, CarryPhase::safe_stop);
+  EXPECT_EQ(state.failure, "the partner let go of the table and left");
+  EXPECT_NEAR(t, 7.0, 0.15);  // 2 s after the last sighting
+  // Not holding the table (approach, regrasp ...), nobody is needed there.
+  CarryState approach;
+  approach.phase = CarryPhase::regrasp;
+  approach.phase_start_s = 0;
+  CarryObservations none;
+  for (double s = 0; s < 5.0; s += 0.1) {
+    none.t_s = s;
+    step_carry(approach, none, params);
+  }
+  EXPECT_EQ(approach.phase, CarryPhase::regrasp);
 }
 
 TEST(CarryStateMachine, StartsWithoutPartnerWhenConfigured) {
