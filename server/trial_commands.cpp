@@ -40,9 +40,11 @@ void print_result(const sim::TrialResult& r) {
   std::printf("  phases:");
   for (const sim::PhaseInterval& p : r.phases)
     std::printf(" %s %.1f-%.1f", p.phase.c_str(), p.start_s, p.end_s);
-  std::printf("\n  tracker: %d frames, %d lost, %d relocalizations, %.2f ms mean, %.2f ms p95\n",
-              r.tracker.frames, r.tracker.lost_frames, r.tracker.relocalizations, r.tracker.ms_mean,
-              r.tracker.ms_p95);
+  std::printf(
+      "\n  tracker: %d frames, %d lost, %d relocalizations, %d global registrations, %.2f ms mean, %.2f ms "
+      "p95\n",
+      r.tracker.frames, r.tracker.lost_frames, r.tracker.relocalizations, r.tracker.global_registrations,
+      r.tracker.ms_mean, r.tracker.ms_p95);
   std::printf("  sim %.1f s in %.1f s wall: %.1fx real time\n", r.sim_time_s, r.wall_time_s,
               r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0.0);
 }

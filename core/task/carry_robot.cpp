@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
+#include <optional>
 #include <stdexcept>
 
 namespace cocarry {
@@ -42,16 +44,32 @@ bool holds_table(CarryPhase phase) {
          phase == CarryPhase::lower;
 }
 
+double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+// The pose with its roll and pitch removed: the table standing level where it is.
+Eigen::Isometry3d levelled(const Eigen::Isometry3d& T) {
+  Eigen::Isometry3d L = planar_pose(T.translation().x(), T.translation().y(), yaw_of(T));
+  L.translation().z() = T.translation().z();
+  return L;
+}
+
+std::unique_ptr<GlobalRegistration> make_registration(const ObjectModel& model,
+                                                      const GlobalRegistrationParams& params) {
+  if (static_cast<int>(model.features.size()) < params.min_inliers) return nullptr;
+  return std::make_unique<GlobalRegistration>(model, params);
+}
+
 }  // namespace
 
 struct CarryRobot::Impl {
-  Impl(const RobotModel& model_in, const SurfelMap& table_model, const TableKnowledge& table_in,
+  Impl(const RobotModel& model_in, const ObjectModel& table_model, const TableKnowledge& table_in,
        const CarryRobotParams& params_in)
       : model(model_in),
         params(params_in),
         table(table_in),
         controller(model_in, params_in.control),
-        tracker(table_model, params_in.tracker),
+        tracker(table_model.map, params_in.tracker),
+        registration(make_registration(table_model, params_in.global_registration)),
         rest_lift(params_in.lift),
         carry_lift(params_in.lower),
         people(params_in.people) {
@@ -66,6 +84,7 @@ struct CarryRobot::Impl {
   TableKnowledge table;
   CarryController controller;
   SurfelTracker tracker;
+  std::unique_ptr<GlobalRegistration> registration;  // null: the model has no features
   LiftDetector rest_lift;   // reference: the table standing on the floor (grasp time)
   LiftDetector carry_lift;  // reference: the table carried level (lift completion)
   people::PersonTracker people;
@@ -86,6 +105,7 @@ struct CarryRobot::Impl {
   Eigen::Isometry3d T_base_table = Eigen::Isometry3d::Identity();
   bool has_estimate = false;
   int lost_frames = 0;
+  int global_frames_lost = 0;  // frames given to global registration alone since the loss
   bool was_lost = false;
 
   // Arm targets (torso frame) and their smoothed commanded versions.
@@ -94,6 +114,7 @@ struct CarryRobot::Impl {
   std::array<Eigen::Isometry3d, 2> commanded{Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()};
   std::array<Eigen::Isometry3d, 2> hold{Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()};
   int grasp_stage = 0;
+  bool regrasped = false;  // the table was grasped again after a lost grip
   double grasp_trunk_m = 0;
   double trunk_goal_m = 0;
   bool grippers_close = false;
@@ -200,20 +221,62 @@ struct CarryRobot::Impl {
     return out;
   }
 
-  void process_frame(CarryPhase phase, CarryRobotSnapshot& snap) {
+  // Global registration of the current frame, taken only near the guess (camera frame);
+  // nullopt when it finds nothing there or the tracker does not confirm it.
+  // `featured`: whether the frame had enough keypoints to decide (a covered lens has none).
+  std::optional<SurfelTrackResult> register_globally(const Eigen::Isometry3d& T_camera_guess,
+                                                     const Eigen::Isometry3d& T_base_cam,
+                                                     CarryRobotSnapshot& snap, bool& featured) {
+    ++snap.global_attempts;
+    const GlobalRegistrationResult g = registration->register_frame(frame);
+    featured = g.keypoints >= params.global_registration.min_inliers;
+    if (!g.success) return std::nullopt;
+    const Eigen::Isometry3d T_base_guess = T_base_cam * T_camera_guess;
+    Eigen::Isometry3d T_base_found = T_base_cam * g.T_camera_object;
+    if (std::abs(wrap(yaw_of(T_base_found) - yaw_of(T_base_guess))) > 0.5 * std::numbers::pi)
+      T_base_found = T_base_found * Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ());
+    if ((T_base_found.translation() - T_base_guess.translation()).head<2>().norm() >
+        params.global_max_offset_m)
+      return std::nullopt;
+    const SurfelTrackResult r = tracker.track(frame, T_base_cam.inverse() * T_base_found);
+    if (r.lost) return std::nullopt;
+    ++snap.global_registrations;
+    return r;
+  }
+
+  // table_held: the robot holds the table (also while relocalizing during a carry).
+  void process_frame(bool table_held, CarryRobotSnapshot& snap) {
     const Eigen::Isometry3d T_base_cam = T_base_camera();
     const Eigen::Isometry3d T_odom_base = planar_pose(odometry.x_m, odometry.y_m, odometry.yaw_rad);
     // A held table moves with the robot; a standing one stays put in the odometry frame.
     const Eigen::Isometry3d T_base_table_guess =
-        (has_estimate && holds_table(phase)) ? T_base_table : T_odom_base.inverse() * T_odom_table;
-    const SurfelTrackResult result = tracker.track(frame, T_base_cam.inverse() * T_base_table_guess);
-    snap.track = result;
+        (has_estimate && table_held) ? T_base_table : T_odom_base.inverse() * T_odom_table;
+    const Eigen::Isometry3d T_camera_guess = T_base_cam.inverse() * T_base_table_guess;
+    // Without a current estimate the table is searched for by global registration first.
+    // At the start the map prior is the fallback at once. After a loss the old estimate is
+    // suspect (it was lost for a reason), so for a while only global registration may
+    // find the table again; then tracking from the old estimate is tried as well.
+    std::optional<SurfelTrackResult> found;
+    const bool relocalizing = has_estimate && lost_frames >= params.lost_frames_to_relocalize;
+    if (registration && (!has_estimate || relocalizing)) {
+      bool featured = false;
+      found = register_globally(T_camera_guess, T_base_cam, snap, featured);
+      if (relocalizing && featured) ++global_frames_lost;
+    }
     snap.frame_processed = true;
+    if (!found && relocalizing && registration && global_frames_lost <= params.relocalize_global_frames) {
+      snap.track = SurfelTrackResult{};  // lost
+      ++lost_frames;
+      return;
+    }
+    const SurfelTrackResult result = found ? *found : tracker.track(frame, T_camera_guess);
+    snap.track = result;
     if (result.lost) {
       ++lost_frames;
       return;
     }
     lost_frames = 0;
+    global_frames_lost = 0;
     has_estimate = true;
     T_base_table = T_base_cam * result.T_camera_object;
     T_odom_table = T_odom_base * T_base_table;
@@ -232,7 +295,7 @@ struct CarryRobot::Impl {
   }
 };
 
-CarryRobot::CarryRobot(const RobotModel& model, const SurfelMap& table_model, const TableKnowledge& table,
+CarryRobot::CarryRobot(const RobotModel& model, const ObjectModel& table_model, const TableKnowledge& table,
                        const CarryRobotParams& params)
     : impl_(std::make_unique<Impl>(model, table_model, table, params)) {
   state_ = initial_carry_state(params.task, 0.0);
@@ -280,7 +343,9 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
 
   // 2. Perception.
   if (devices.camera && check(devices.camera->read(m.frame)) == DeviceStatus::ok)
-    m.process_frame(state_.phase, snap);
+    m.process_frame(holds_table(state_.phase) ||
+                        (state_.phase == CarryPhase::relocalize && holds_table(state_.interrupted)),
+                    snap);
   const bool base_new =
       devices.base_laser && check(devices.base_laser->read(m.base_scan)) == DeviceStatus::ok;
   const bool chest_new =
@@ -294,6 +359,9 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
   }
   const auto partner =
       people::find_partner_at_far_side(m.people_out.tracks, planar(m.T_odom_table), p.partner);
+  const bool partner_present =
+      holds_table(state_.phase) &&
+      people::find_partner_at_far_side(m.people_out.tracks, planar(m.T_odom_table), p.partner_carrying);
 
   // 3. Observations and the task's transition.
   CarryObservations& obs = m.obs;
@@ -301,6 +369,7 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
   obs = CarryObservations{};
   obs.t_s = t_s;
   obs.partner_ready = partner.has_value();
+  obs.partner_present = partner_present;
   obs.tracking_lost = m.lost_frames >= p.lost_frames_to_relocalize;
   obs.table_tracked = m.has_estimate && m.lost_frames < p.lost_frames_to_relocalize;
   const bool lifted_from_rest = m.rest_lift.state().level == LiftLevel::lifted;
@@ -359,11 +428,15 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
     switch (state_.phase) {
       case CarryPhase::grasp:
       case CarryPhase::regrasp:
-        m.grasp_stage = state_.phase == CarryPhase::regrasp ? -1 : 0;
+        m.regrasped = state_.phase == CarryPhase::regrasp;
+        m.grasp_stage = m.regrasped ? -1 : 0;
         m.grasp_trunk_m = m.trunk_for_grasp_height((m.T_base_table * m.grasp_point_table(Side::left)).z());
         break;
       case CarryPhase::wait_lift:
-        m.rest_lift.set_reference(m.T_base_table);
+        // Lifting is measured from the table standing level on the floor. At the first
+        // grasp it stands there, so its tracked pose is the reference; after a regrasp
+        // the human may still hold their end up, which then counts as lifted at once.
+        m.rest_lift.set_reference(m.regrasped ? levelled(m.T_base_table) : m.T_base_table);
         m.hold = m.commanded;
         break;
       case CarryPhase::lift:
@@ -406,11 +479,16 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
     case CarryPhase::grasp:
     case CarryPhase::regrasp: {
       if (m.grasp_stage < 0) {  // regrasp: let go, back off and realign first
+        // Once open, the hands go back to where they are while approaching, clear of the
+        // table's edge while the base moves.
         m.grippers_close = false;
-        desired = {m.grasp_target(Side::left, p.geometry.pregrasp_height_m),
-                   m.grasp_target(Side::right, p.geometry.pregrasp_height_m)};
+        if (obs.grippers_open) desired = {m.ready_target(Side::left), m.ready_target(Side::right)};
         base_cmd = approach_cmd;
-        if (obs.grippers_open && aligned) m.grasp_stage = 0;
+        if (obs.grippers_open && aligned && m.hands_near(desired[0], desired[1])) {
+          // The dropped end has come to rest by now: grasp at the height it is at.
+          m.grasp_stage = 0;
+          m.grasp_trunk_m = m.trunk_for_grasp_height((m.T_base_table * m.grasp_point_table(Side::left)).z());
+        }
       } else {
         const double above = m.grasp_stage == 0 ? p.geometry.pregrasp_height_m : 0.0;
         desired = {m.grasp_target(Side::left, above), m.grasp_target(Side::right, above)};
@@ -433,11 +511,16 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
       trunk_goal = m.grasp_trunk_m + p.geometry.lift_height_m;
       break;
     case CarryPhase::follow:
-    case CarryPhase::relocalize:
       desired = m.hold;
-      if (acting == CarryPhase::follow) {
-        compliance = kCarryCompliance;
-        follow_base = true;
+      compliance = kCarryCompliance;
+      follow_base = true;
+      break;
+    case CarryPhase::relocalize:
+      // A carried table is still followed by touch; otherwise hold still where we are.
+      if (acting == CarryPhase::follow || acting == CarryPhase::wait_lift) {
+        desired = m.hold;
+        compliance = acting == CarryPhase::follow ? kCarryCompliance : kStiff;
+        follow_base = acting == CarryPhase::follow;
       }
       break;
     case CarryPhase::lower:
@@ -521,6 +604,7 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
   snap.lift = m.rest_lift.state();
   snap.carry_lift = m.carry_lift.state();
   snap.lost_frames = m.lost_frames;
+  snap.partner_present = partner_present;
   snap.people.clear();
   for (const people::PersonTrack& t : m.people_out.tracks)
     if (t.confirmed && snap.people.size() < snap.people.capacity()) snap.people.push_back(t);

@@ -18,8 +18,9 @@
 #include "core/kinematics/robot_model.hpp"
 #include "core/people/partner_region.hpp"
 #include "core/people/person_tracker.hpp"
+#include "core/perception/global_registration.hpp"
 #include "core/perception/lift_detector.hpp"
-#include "core/perception/surfel_map.hpp"
+#include "core/perception/object_model.hpp"
 #include "core/perception/surfel_tracker.hpp"
 #include "core/task/carry_state_machine.hpp"
 
@@ -88,11 +89,25 @@ struct CarryRobotParams {
   // is a large change, so this threshold is higher.
   LiftDetectorParams lower{.threshold_rad = 0.05, .hysteresis_rad = 0.01, .confirm_frames = 4};
   people::PersonTrackerParams people;
-  people::PartnerRegionParams partner;
+  people::PartnerRegionParams partner;  // the start condition: a person waiting at the far end
+  // While the table is held: someone at its far end, walking or not.
+  people::PartnerRegionParams partner_carrying{.depth_m = 1.2, .max_speed_m_s = 3.0};
+  // Finds the table without a pose guess: at the start, and while tracking is lost. A
+  // 160x120 frame of the held table has some 50-80 keypoints, so fewer inliers are
+  // required than by default; the guess gates every solution and the tracker confirms it
+  // (rendered parcours 1: 83 % of carry frames registered, none wrongly).
+  GlobalRegistrationParams global_registration{.min_inliers = 6};
+  // A global registration is taken only this close to the pose guess (the map prior, or
+  // the last estimate); of a pose and its half turn about the table's vertical axis (a
+  // rectangular table looks alike from both ends) the one nearer the guess's heading.
+  double global_max_offset_m = 1.0;
   CarryGeometryParams geometry;
   ApproachParams approach;
   GripMonitorParams grip;
   int lost_frames_to_relocalize = 5;  // consecutive lost frames before the task relocalizes
+  // After a loss, this many frames (with features in view; at 20 Hz about 1 s) go to
+  // global registration alone before the old estimate is tracked from as well.
+  int relocalize_global_frames = 20;
 };
 
 // Everything one cycle decided and saw, for telemetry (plain data).
@@ -119,17 +134,21 @@ struct CarryRobotSnapshot {
   LiftState carry_lift;  // relative to the pose at lift completion
   int lost_frames = 0;
   int relocalizations = 0;
+  int global_attempts = 0;       // frames given to global registration
+  int global_registrations = 0;  // ... whose pose the tracker confirmed and the robot took
   // People.
   std::vector<people::PersonTrack> people;
-  bool partner_found = false;
+  bool partner_found = false;    // waiting at the far side (the start condition)
+  bool partner_present = false;  // at the far end of the table, moving or not
   int partner_id = 0;
 };
 
 class CarryRobot {
  public:
-  // The table model must be finalised and outlive the robot. Throws
-  // std::invalid_argument for an inconsistent model or parameters.
-  CarryRobot(const RobotModel& model, const SurfelMap& table_model, const TableKnowledge& table,
+  // The table model (its surfel map finalised; its features for global registration,
+  // which is off when it has fewer than global_registration.min_inliers) must outlive the
+  // robot. Throws std::invalid_argument for an inconsistent model or parameters.
+  CarryRobot(const RobotModel& model, const ObjectModel& table_model, const TableKnowledge& table,
              const CarryRobotParams& params = {});
   ~CarryRobot();
   CarryRobot(const CarryRobot&) = delete;

@@ -113,10 +113,15 @@ json telemetry_json(const sim::TrialTelemetry& telemetry, std::int64_t task_id) 
                   {"true", pose_json(truth.table.T_world_table)}};
   out["lift"] = {{"rest", lift_json(s.lift)}, {"carry", lift_json(s.carry_lift)}};
   out["pitch"] = s.lift.pitch_rad;
-  out["tracker"] = {{"frame_processed", s.frame_processed},   {"matched_surfels", s.track.matched_surfels},
-                    {"scene_surfels", s.track.scene_surfels}, {"log_likelihood", s.track.log_likelihood},
-                    {"iterations", s.track.iterations},       {"lost", s.track.lost},
-                    {"lost_frames", s.lost_frames},           {"relocalizations", s.relocalizations}};
+  out["tracker"] = {{"frame_processed", s.frame_processed},
+                    {"matched_surfels", s.track.matched_surfels},
+                    {"scene_surfels", s.track.scene_surfels},
+                    {"log_likelihood", s.track.log_likelihood},
+                    {"iterations", s.track.iterations},
+                    {"lost", s.track.lost},
+                    {"lost_frames", s.lost_frames},
+                    {"relocalizations", s.relocalizations},
+                    {"global_registrations", s.global_registrations}};
   // Interaction force: what the table exerts on the human's hands, horizontal part.
   Eigen::Vector3d human_force = Eigen::Vector3d::Zero();
   for (int i = 2; i < 4; ++i)
@@ -137,8 +142,10 @@ json telemetry_json(const sim::TrialTelemetry& telemetry, std::int64_t task_id) 
                       {"vy", p.velocity_m_s.y()},
                       {"confidence", p.confidence},
                       {"confirmed", p.confirmed}});
-  out["people"] = {
-      {"tracks", std::move(people)}, {"partner_found", s.partner_found}, {"partner_id", s.partner_id}};
+  out["people"] = {{"tracks", std::move(people)},
+                   {"partner_found", s.partner_found},
+                   {"partner_present", s.partner_present},
+                   {"partner_id", s.partner_id}};
   out["score"] = {{"waypoint_times_s", score.waypoint_times_s},
                   {"goal_time_s", score.goal_time_s},
                   {"collisions", score.collisions.size()},

@@ -40,6 +40,8 @@ void validate(const TrialConfig& c) {
   positive(c.max_sim_time_s, "max_sim_time_s");
   positive(c.telemetry_rate_hz, "telemetry_rate_hz");
   if (c.pace < 0) throw std::invalid_argument("trial.pace: must be >= 0, got " + std::to_string(c.pace));
+  if (c.camera_outage.duration_s < 0 || c.camera_outage.start_s < 0)
+    throw std::invalid_argument("trial.camera_outage: start_s and duration_s must be >= 0");
   if (c.control_rate_hz > c.world.physics_rate_hz)
     throw std::invalid_argument("trial.control_rate_hz: must not exceed the physics rate");
 }
@@ -98,7 +100,7 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
   table.T_odom_table_prior = planar_pose(config.parcours.robot_start).inverse() * planar_pose(prior) *
                              Eigen::Translation3d(0, 0, table.height_m);
 
-  CarryRobot robot(robot_description.model, default_table_model(), table, config.robot);
+  CarryRobot robot(robot_description.model, default_table_object_model(), table, config.robot);
 
   TrialResult result;
   result.parcours = config.parcours.name;
@@ -115,6 +117,7 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
   double done_at_s = -1;
   const double settle_after_done_s = 3.0;  // the human lets go and steps back
 
+  const CameraOutage& outage = config.camera_outage;
   auto pace_origin = std::chrono::steady_clock::now();  // wall time of sim time 0 when paced
   // Paced trials catch up at most this much lag (two control cycles at 100 Hz, pace 1).
   const auto max_pace_lag = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -122,6 +125,11 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
   while (world.now_s() < config.max_sim_time_s) {
     world.fill_ground_truth(truth);
     scene.update(truth);
+    if (outage.duration_s > 0) {
+      const double from_s = outage.from_walk_start ? world.score().walk_start_s : 0.0;
+      const double t_s = world.now_s() - from_s - outage.start_s;
+      camera.set_covered(from_s >= 0 && t_s >= 0 && t_s < outage.duration_s);
+    }
     const auto cycle_start = std::chrono::steady_clock::now();
     robot.cycle(devices, world.now_s());
     const CarryRobotSnapshot& snap = robot.snapshot();
@@ -194,6 +202,7 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
   result.sim_time_s = world.now_s();
   result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   result.tracker.relocalizations = robot.snapshot().relocalizations;
+  result.tracker.global_registrations = robot.snapshot().global_registrations;
   if (!track_ms.empty()) {
     double sum = 0;
     for (double ms : track_ms) sum += ms;

@@ -14,6 +14,15 @@
 
 namespace cocarry::sim {
 
+// A staged sensor fault: the camera's lens is covered (black frames without depth) for
+// duration_s, from start_s after the human's first step (from_walk_start) or after the
+// trial's start. duration_s = 0: no outage.
+struct CameraOutage {
+  double start_s = 0;
+  double duration_s = 0;
+  bool from_walk_start = true;
+};
+
 struct TrialConfig {
   Parcours parcours;
   std::uint64_t seed = 1;
@@ -30,6 +39,7 @@ struct TrialConfig {
   // must find the table by registration, not be told.
   double table_prior_error_m = 0.05;
   double table_prior_error_rad = 0.05;
+  CameraOutage camera_outage;
 };
 
 // What an observer sees while a trial runs (valid only during the callback).
@@ -63,8 +73,9 @@ inline constexpr const char* kAbortedFailure = "aborted";
 // Throws std::invalid_argument for an invalid configuration (rates, sizes).
 TrialResult run_trial(const TrialConfig& config, TrialObserver* observer = nullptr);
 
-// The table's surfel model, learned once per process from rendered training views (see
-// table_model.cpp) and shared read-only by every trial.
-const SurfelMap& default_table_model();
+// The table's model (surfel map and SIFT features), learned once per process from
+// rendered training views (see table_model.cpp) and shared read-only by every trial.
+const ObjectModel& default_table_object_model();
+const SurfelMap& default_table_model();  // its surfel map
 
 }  // namespace cocarry::sim

@@ -52,6 +52,7 @@ nlohmann::json to_json(const TrialResult& r) {
            {{"frames", r.tracker.frames},
             {"lost_frames", r.tracker.lost_frames},
             {"relocalizations", r.tracker.relocalizations},
+            {"global_registrations", r.tracker.global_registrations},
             {"ms_mean", r.tracker.ms_mean},
             {"ms_p95", r.tracker.ms_p95}}}};
 }

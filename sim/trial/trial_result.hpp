@@ -29,6 +29,7 @@ struct TrackerStats {
   int frames = 0;
   int lost_frames = 0;
   int relocalizations = 0;
+  int global_registrations = 0;  // poses found by global registration and taken
   double ms_mean = 0;
   double ms_p95 = 0;
 };
