@@ -6,3 +6,8 @@ cocarry_test(test_integration_server
 # ctest must never run a stale server binary.
 add_dependencies(test_integration_server cocarry)
 add_subdirectory(carry)
+
+# The README's curl walk-through, run verbatim against a fresh `cocarry serve`.
+add_test(NAME readme_walkthrough
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_walkthrough.sh $<TARGET_FILE:cocarry> ${COCARRY_SOURCE_DIR}/README.md)
+set_tests_properties(readme_walkthrough PROPERTIES LABELS "integration;readme" TIMEOUT 900)
