@@ -115,10 +115,15 @@ json telemetry_json(const sim::TrialTelemetry& telemetry, std::int64_t task_id) 
                   {"true", pose_json(truth.table.T_world_table)}};
   out["lift"] = {{"rest", lift_json(s.lift)}, {"carry", lift_json(s.carry_lift)}};
   out["pitch"] = s.lift.pitch_rad;
-  out["tracker"] = {{"frame_processed", s.frame_processed},   {"matched_surfels", s.track.matched_surfels},
-                    {"scene_surfels", s.track.scene_surfels}, {"log_likelihood", s.track.log_likelihood},
-                    {"iterations", s.track.iterations},       {"lost", s.track.lost},
-                    {"lost_frames", s.lost_frames},           {"relocalizations", s.relocalizations},
+  out["tracker"] = {{"frame_processed", s.frame_processed},
+                    {"matched_surfels", s.track.matched_surfels},
+                    {"scene_surfels", s.track.scene_surfels},
+                    {"log_likelihood", s.track.log_likelihood},
+                    {"iterations", s.track.iterations},
+                    {"lost", s.track.lost},
+                    {"lost_frames", s.lost_frames},
+                    {"relocalizations", s.relocalizations},
+                    {"global_registrations", s.global_registrations},
                     {"cycle_ms", telemetry.frame_cycle_ms}};
   out["camera"] = {{"stamp_s", telemetry.frame != nullptr ? json(telemetry.frame->stamp_s) : json(nullptr)}};
   // Interaction force: what the table exerts on the human's hands, horizontal part.
@@ -147,6 +152,7 @@ json telemetry_json(const sim::TrialTelemetry& telemetry, std::int64_t task_id) 
     if (h.present) passers_by.push_back({{"name", h.name}, {"true", pose_json(h.T_world_human)}});
   out["people"] = {{"tracks", std::move(people)},
                    {"partner_found", s.partner_found},
+                   {"partner_present", s.partner_present},
                    {"partner_id", s.partner_id},
                    {"passers_by", std::move(passers_by)}};
   // The latest collisions, where they happened, for the map (the count covers all).

@@ -4,6 +4,7 @@
 // fast as the machine allows or paced to the wall clock; a seed and the configuration
 // fix the result.
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 
@@ -12,6 +13,15 @@
 #include "sim/world/world.hpp"
 
 namespace cocarry::sim {
+
+// A staged sensor fault: the camera's lens is covered (black frames without depth) for
+// duration_s, from start_s after the human's first step (from_walk_start) or after the
+// trial's start. duration_s = 0: no outage.
+struct CameraOutage {
+  double start_s = 0;
+  double duration_s = 0;
+  bool from_walk_start = true;
+};
 
 struct TrialConfig {
   Parcours parcours;
@@ -29,6 +39,7 @@ struct TrialConfig {
   // must find the table by registration, not be told.
   double table_prior_error_m = 0.05;
   double table_prior_error_rad = 0.05;
+  CameraOutage camera_outage;
 };
 
 // What an observer sees while a trial runs (valid only during the callback).
@@ -42,21 +53,32 @@ struct TrialTelemetry {
   double frame_cycle_ms = 0;
 };
 
+// Called on the trial's thread. cancel_requested() and abort_requested() are polled every
+// control cycle and, while a paced trial sleeps, at least every kAbortPollWall.
 class TrialObserver {
  public:
   virtual ~TrialObserver() = default;
+  // The user's cancel: the robot stops safely (safe stop, simulated to its end).
   virtual bool cancel_requested() { return false; }
+  // Stop the trial now, e.g. the server is shutting down: run_trial returns within one
+  // control cycle or one poll of the pacing sleep, with failure kAbortedFailure and the
+  // world left where it was.
+  virtual bool abort_requested() { return false; }
   virtual void on_telemetry(const TrialTelemetry& /*telemetry*/) {}
   virtual void on_phase(const std::string& /*phase*/, double /*t_s*/) {}
   // Every camera frame the robot processed, with the ground truth it was rendered from.
   virtual void on_frame(const RgbdFrame& /*frame*/, const WorldGroundTruth& /*truth*/) {}
 };
 
+inline constexpr std::chrono::milliseconds kAbortPollWall{20};
+inline constexpr const char* kAbortedFailure = "aborted";
+
 // Throws std::invalid_argument for an invalid configuration (rates, sizes).
 TrialResult run_trial(const TrialConfig& config, TrialObserver* observer = nullptr);
 
-// The table's surfel model, learned once per process from rendered training views (see
-// table_model.cpp) and shared read-only by every trial.
-const SurfelMap& default_table_model();
+// The table's model (surfel map and SIFT features), learned once per process from
+// rendered training views (see table_model.cpp) and shared read-only by every trial.
+const ObjectModel& default_table_object_model();
+const SurfelMap& default_table_model();  // its surfel map
 
 }  // namespace cocarry::sim

@@ -467,9 +467,12 @@ void World::check_collisions() {
   const bool human_present = this->human_present();
   if (!human_arrived()) {
     if (human_present) human_position_ = human_arrival_walk().position_m;
+  } else if (human_.phase() == HumanPhase::walk_away) {
+    human_position_ = left_table_at_ + human_.away_displacement_m();
   } else if (human_.phase() != HumanPhase::done) {
     const double yaw = table_.yaw_rad();
     human_position_ = hp.head<2>() + 0.3 * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
+    left_table_at_ = human_position_;
   }
   const double hr = params_.human_radius_m;
   std::size_t k = 0;
@@ -636,15 +639,24 @@ void World::fill_ground_truth(WorldGroundTruth& out) const {
   h.velocity_m_s.setZero();
   Eigen::Isometry3d T_world_guide = Eigen::Isometry3d::Identity();
   if (human_arrived()) {
+    // A guide who let go and walks away faces where they go, arms at their sides.
+    const bool walked_away = human_.phase() == HumanPhase::walk_away;
+    const Eigen::Vector2d away = human_.away_displacement_m();
+    const double yaw = walked_away && away.norm() > 0 ? std::atan2(away.y(), away.x()) : table_.yaw_rad();
     T_world_guide.translation() = Eigen::Vector3d(human_position_.x(), human_position_.y(), 0.0);
-    T_world_guide.linear() = Eigen::AngleAxisd(table_.yaw_rad(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T_world_guide.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     if (human_.phase() == HumanPhase::walk)
       h.velocity_m_s = 0.5 * (table_.point_velocity(grasp_points_.human[0]) +
                               table_.point_velocity(grasp_points_.human[1]))
                                  .head<2>();
-    std::array<Eigen::Vector3d, 2> hands;
-    for (int i = 0; i < 2; ++i) hands[i] = table_.point_world(grasp_points_.human[i]);
-    fill_person_body(T_world_guide, arrival_length_m_ + human_.distance_walked_m(), &hands, h);
+    const double walked_m = arrival_length_m_ + human_.distance_walked_m() + away.norm();
+    if (walked_away) {
+      fill_person_body(T_world_guide, walked_m, nullptr, h);
+    } else {
+      std::array<Eigen::Vector3d, 2> hands;
+      for (int i = 0; i < 2; ++i) hands[i] = table_.point_world(grasp_points_.human[i]);
+      fill_person_body(T_world_guide, walked_m, &hands, h);
+    }
   } else {
     const WalkState w = human_arrival_walk();
     T_world_guide.translation() = Eigen::Vector3d(w.position_m.x(), w.position_m.y(), 0.0);

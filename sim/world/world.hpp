@@ -244,6 +244,7 @@ class World {
   Eigen::Vector2d human_position_ = Eigen::Vector2d::Zero();
   std::vector<Eigen::Vector2d> arrival_path_;  // the guide's walk to the table (if arriving late)
   double arrival_length_m_ = 0;
+  Eigen::Vector2d left_table_at_ = Eigen::Vector2d::Zero();  // where they stood when walking away
 
   WorldScore score_;
   std::size_t next_waypoint_ = 0;

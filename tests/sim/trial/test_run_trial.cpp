@@ -1,6 +1,7 @@
 // Trials of the whole system: world, ray-cast sensors and core's robot loop.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <set>
 
@@ -9,9 +10,12 @@
 namespace cocarry::sim {
 namespace {
 
+// The latest telemetry sample in a phase up to `until` (in CarryPhase's order).
 class LastSnapshot : public TrialObserver {
  public:
+  explicit LastSnapshot(CarryPhase until) : until_(until) {}
   void on_telemetry(const TrialTelemetry& t) override {
+    if (t.robot.phase > until_) return;
     phase = t.robot.phase;
     T_base_table = t.robot.T_base_table;
     T_world_table = t.truth.table.T_world_table;
@@ -21,6 +25,9 @@ class LastSnapshot : public TrialObserver {
   CarryPhase phase = CarryPhase::wait_partner;
   Eigen::Isometry3d T_base_table, T_world_table, T_world_base;
   bool tracked = false;
+
+ private:
+  CarryPhase until_;
 };
 
 TrialConfig short_trial(double sim_s, std::uint64_t seed) {
@@ -32,11 +39,11 @@ TrialConfig short_trial(double sim_s, std::uint64_t seed) {
 }
 
 TEST(Trial, ApproachesAndGraspsTheTableFromARoughMapPrior) {
-  LastSnapshot last;
-  // Ends during the lift, before the carry moves the table: in `follow` the compared
-  // estimate (from the last processed frame) and truth (at the telemetry sample) are not
-  // of the same instant, and the difference depends on the sampling phase (0.4 cm vs
-  // 2.1 cm for a 40 ms earlier start).
+  // The estimate is compared at the end of wait_lift, with the table at rest and grasped:
+  // while the table is lifted and carried, estimate (last processed frame) and truth
+  // (telemetry sample) are not of the same instant, and during the lift the estimate
+  // lags by up to 6 cm for about a second.
+  LastSnapshot last(CarryPhase::wait_lift);
   const TrialResult r = run_trial(short_trial(13.0, 3), &last);
   ASSERT_GE(r.phases.size(), 4u);
   // The partner, standing at the far end of the table, is found by the lasers at once.
@@ -47,6 +54,7 @@ TEST(Trial, ApproachesAndGraspsTheTableFromARoughMapPrior) {
   EXPECT_EQ(r.phases[3].phase, "wait_lift");
   EXPECT_LT(r.hand_grasp_error_m, 0.03);
   // The estimate the robot acted on agrees with the truth it never saw.
+  ASSERT_EQ(last.phase, CarryPhase::wait_lift);
   ASSERT_TRUE(last.tracked);
   const Eigen::Isometry3d T_world_table_est = last.T_world_base * last.T_base_table;
   EXPECT_LT((T_world_table_est.translation() - last.T_world_table.translation()).head<2>().norm(), 0.02);
@@ -96,6 +104,31 @@ TEST(Trial, DoesNotStartWithoutItsPartnerAndStartsWhenTheyArrive) {
   EXPECT_GT(r.phases[0].end_s, arrival_s - 0.2) << "started before the partner stood at the table";
   EXPECT_LT(r.phases[0].end_s, arrival_s + 2.0) << "the partner standing there was not found";
   EXPECT_EQ(r.phases[1].phase, "approach");
+}
+
+TEST(Trial, AbortEndsAPacedTrialMidSleep) {
+  // At pace 0.01 one 10 ms control cycle takes a second of wall time; an abort asked for
+  // 50 ms after the first cycle must not wait for that second to end.
+  using Clock = std::chrono::steady_clock;
+  class Abort : public TrialObserver {
+   public:
+    void on_telemetry(const TrialTelemetry&) override {
+      if (!started) first_cycle = Clock::now(), started = true;
+    }
+    bool abort_requested() override {
+      return started && Clock::now() - first_cycle > std::chrono::milliseconds(50);
+    }
+    bool started = false;
+    Clock::time_point first_cycle;
+  } abort;
+  TrialConfig config = short_trial(60.0, 1);
+  config.pace = 0.01;
+  const TrialResult r = run_trial(config, &abort);
+  const double after_first_cycle_s = std::chrono::duration<double>(Clock::now() - abort.first_cycle).count();
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.failure, kAbortedFailure);
+  EXPECT_LE(r.sim_time_s, 0.011);
+  EXPECT_LT(after_first_cycle_s, 0.5);  // not the second the paced cycle would take
 }
 
 TEST(Trial, RejectsBadConfiguration) {
