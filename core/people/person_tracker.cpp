@@ -375,9 +375,11 @@ void PersonTracker::update(const PeopleInput& in, PeopleOutput& out) {
   if (in.base_scan) {
     const Transform2 T_laser_odom = (T_odom_base * in.T_base_base_laser).inverse();
     for (std::size_t i = 0; i < tracks_.size(); ++i)
-      tracks_[i].occluded = !track_updated_[i] && occluded(tracks_[i].position_m, *in.base_scan, T_laser_odom);
+      tracks_[i].occluded =
+          !track_updated_[i] && occluded(tracks_[i].position_m, *in.base_scan, T_laser_odom);
   } else {
-    for (std::size_t i = 0; i < tracks_.size(); ++i) tracks_[i].occluded = tracks_[i].occluded && !track_updated_[i];
+    for (std::size_t i = 0; i < tracks_.size(); ++i)
+      tracks_[i].occluded = tracks_[i].occluded && !track_updated_[i];
   }
   prune(stamp_s);
 

@@ -350,8 +350,9 @@ void add_carry_routes(Router& router, CarryService& service) {
       "GET", "/api/surfels/associations",
       {"The live robot's latest frame registered to the table model from the robot's own estimate: the "
        "associated scene and model surfel means (camera frame) per resolution level, as the paper's Fig. 5",
-       {{200, "{tracked, lost, matched, scene_surfels, log_likelihood, T_camera_model, levels:[{resolution_m, "
-               "pairs}]}; tracked false (and no levels) while the robot is not tracking the table"},
+       {{200,
+         "{tracked, lost, matched, scene_surfels, log_likelihood, T_camera_model, levels:[{resolution_m, "
+         "pairs}]}; tracked false (and no levels) while the robot is not tracking the table"},
         {503, "no frame yet, or the model is still being learned"}},
        BodyKind::kNone},
       [s](const ApiRequest&) {

@@ -84,7 +84,8 @@ class CarryService {
   // Copies the live robot's latest camera frame; false when there is none yet. With
   // `T_camera_table`, also the robot's table estimate at that moment (T_camera_table is
   // set and *tracked true only when the robot was tracking the table).
-  bool latest_frame(RgbdFrame& out, Eigen::Isometry3d* T_camera_table = nullptr, bool* tracked = nullptr) const;
+  bool latest_frame(RgbdFrame& out, Eigen::Isometry3d* T_camera_table = nullptr,
+                    bool* tracked = nullptr) const;
   // SurfelMap::to_json of the learned table model; nullopt while it is being learned.
   std::optional<std::string> model_surfels_json() const;
 

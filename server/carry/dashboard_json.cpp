@@ -42,7 +42,8 @@ json robot_description_json(const CarryRobotParams& params) {
 }
 
 json surfel_associations_json(const SurfelMap& model, const RgbdFrame& frame,
-                              const Eigen::Isometry3d& T_camera_model_guess, const SurfelTrackerParams& params) {
+                              const Eigen::Isometry3d& T_camera_model_guess,
+                              const SurfelTrackerParams& params) {
   SurfelTracker tracker(model, params);
   const SurfelTrackResult result = tracker.track(frame, T_camera_model_guess);
   const SurfelMap& scene = tracker.scene_map();

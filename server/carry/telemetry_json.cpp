@@ -157,10 +157,12 @@ json telemetry_json(const sim::TrialTelemetry& telemetry, std::int64_t task_id) 
                    {"passers_by", std::move(passers_by)}};
   // The latest collisions, where they happened, for the map (the count covers all).
   json collisions = json::array();
-  const std::size_t first = score.collisions.size() > kCollisionEvents ? score.collisions.size() - kCollisionEvents : 0;
+  const std::size_t first =
+      score.collisions.size() > kCollisionEvents ? score.collisions.size() - kCollisionEvents : 0;
   for (std::size_t i = first; i < score.collisions.size(); ++i) {
     const sim::CollisionEvent& c = score.collisions[i];
-    collisions.push_back({{"t_s", c.time_s}, {"body", c.body}, {"other", c.other}, {"x", c.x_m}, {"y", c.y_m}});
+    collisions.push_back(
+        {{"t_s", c.time_s}, {"body", c.body}, {"other", c.other}, {"x", c.x_m}, {"y", c.y_m}});
   }
   out["score"] = {{"waypoint_times_s", score.waypoint_times_s},
                   {"collision_events", std::move(collisions)},

@@ -31,8 +31,7 @@ constexpr unsigned kInvalid = RTC_INVALID_GEOMETRY_ID;
 enum PixelState : std::uint8_t { kNoDepth = 0, kCandidate = 1, kShadowed = 2 };
 
 template <class RayN>
-void init_ray(RayN& r, int k, const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tfar,
-              unsigned mask) {
+void init_ray(RayN& r, int k, const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tfar, unsigned mask) {
   r.org_x[k] = o.x();
   r.org_y[k] = o.y();
   r.org_z[k] = o.z();

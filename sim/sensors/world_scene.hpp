@@ -65,7 +65,7 @@ class WorldScene {
   WorldSceneParams params_;
   std::vector<BodyId> table_bodies_, human_bodies_;
   std::vector<std::vector<BodyId>> passer_bodies_;  // per passer-by, its parts
-  std::vector<BodyId> robot_bodies_;  // -1 for skipped links
+  std::vector<BodyId> robot_bodies_;                // -1 for skipped links
 };
 
 // Whether a ground-truth primitive, inflated by margin_m, contains a world point.

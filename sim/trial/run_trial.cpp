@@ -150,9 +150,8 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
       if (observer) observer->on_phase(current, world.now_s());
     }
     if (observer && telemetry_clock.due(world.now_s())) {
-      observer->on_telemetry(
-          {snap, truth, world.score(), camera.frames_rendered() > 0 ? &robot.last_frame() : nullptr,
-           frame_cycle_ms});
+      observer->on_telemetry({snap, truth, world.score(),
+                              camera.frames_rendered() > 0 ? &robot.last_frame() : nullptr, frame_cycle_ms});
     }
     if (observer && observer->cancel_requested()) robot.cancel();
     if (observer && observer->abort_requested()) {

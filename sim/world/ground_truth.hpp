@@ -107,7 +107,7 @@ struct WorldGroundTruth {
   double stamp_s = 0;  // sim time
   RobotGroundTruth robot;
   TableGroundTruth table;
-  HumanGroundTruth human;                   // the guide
+  HumanGroundTruth human;                    // the guide
   std::vector<HumanGroundTruth> passers_by;  // in the parcours' order (fixed count)
   std::vector<WallGroundTruth> walls;
   std::vector<ObstacleGroundTruth> obstacles;

@@ -11,7 +11,8 @@ double path_length_m(const std::vector<Eigen::Vector2d>& path_m) {
   return length;
 }
 
-WalkState walk_state(const std::vector<Eigen::Vector2d>& path_m, double speed_m_s, double start_s, double t_s) {
+WalkState walk_state(const std::vector<Eigen::Vector2d>& path_m, double speed_m_s, double start_s,
+                     double t_s) {
   WalkState w;
   w.started = t_s >= start_s;
   const double total = path_length_m(path_m);
@@ -69,17 +70,18 @@ void fill_person_body(const Eigen::Isometry3d& T_world_person, double distance_w
     const Eigen::Vector3d shoulder =
         T_world_person * Eigen::Vector3d(0, side * p.shoulder_half_width_m, p.shoulder_height_m);
     h.hand_world_m[i] =
-        hands_world ? (*hands_world)[i]
-                    : Eigen::Vector3d(T_world_person * Eigen::Vector3d(-side * 0.8 * stride,
-                                                                       side * (p.shoulder_half_width_m + 0.03),
-                                                                       p.shoulder_height_m - p.arm_length_m));
+        hands_world
+            ? (*hands_world)[i]
+            : Eigen::Vector3d(T_world_person * Eigen::Vector3d(-side * 0.8 * stride,
+                                                               side * (p.shoulder_half_width_m + 0.03),
+                                                               p.shoulder_height_m - p.arm_length_m));
     const Eigen::Vector3d d = h.hand_world_m[i] - shoulder;
     const double len = std::max(d.norm(), 1e-3);
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), d / len).toRotationMatrix();
     T.translation() = shoulder + 0.5 * d;
-    part(4 + i, i == 0 ? "human_left_arm" : "human_right_arm", {ShapeKind::cylinder, {p.arm_radius_m, p.arm_radius_m, len}},
-         T);
+    part(4 + i, i == 0 ? "human_left_arm" : "human_right_arm",
+         {ShapeKind::cylinder, {p.arm_radius_m, p.arm_radius_m, len}}, T);
   }
   part(6, "human_pelvis", {ShapeKind::box, {0.2, 0.35, 0.15}}, T_world_person * at(0, 0, 0.9));
 }

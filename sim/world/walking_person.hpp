@@ -16,8 +16,8 @@
 namespace cocarry::sim {
 
 struct WalkState {
-  bool started = false;   // t >= start time
-  bool finished = false;  // reached the path's last point
+  bool started = false;                                    // t >= start time
+  bool finished = false;                                   // reached the path's last point
   Eigen::Vector2d position_m = Eigen::Vector2d::Zero();    // world frame, on the floor
   double heading_rad = 0;                                  // direction of the current leg of the path
   Eigen::Vector2d velocity_m_s = Eigen::Vector2d::Zero();  // zero before the start and after the end
@@ -27,7 +27,8 @@ struct WalkState {
 // Preconditions: path_m has >= 2 points, no two consecutive ones equal; speed_m_s > 0.
 // Before start_s the walker stands at the first point, after the end at the last one
 // (started / finished tell which).
-WalkState walk_state(const std::vector<Eigen::Vector2d>& path_m, double speed_m_s, double start_s, double t_s);
+WalkState walk_state(const std::vector<Eigen::Vector2d>& path_m, double speed_m_s, double start_s,
+                     double t_s);
 
 // Total length of a polyline [m].
 double path_length_m(const std::vector<Eigen::Vector2d>& path_m);

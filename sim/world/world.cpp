@@ -218,9 +218,8 @@ World::World(const Parcours& parcours, const hw::RobotDescription& robot, const 
 
   // Contacts: every body with every wall and obstacle, then robot and table with each
   // passer-by.
-  in_contact_.assign(kBodies * (parcours.walls.size() + parcours.obstacles.size()) +
-                         2 * parcours.passers_by.size(),
-                     0);
+  in_contact_.assign(
+      kBodies * (parcours.walls.size() + parcours.obstacles.size()) + 2 * parcours.passers_by.size(), 0);
   collision_every_steps_ =
       std::max<std::int64_t>(1, std::llround(params.physics_rate_hz / params.collision_rate_hz));
   score_.waypoint_times_s.assign(parcours.waypoints.size(), -1.0);

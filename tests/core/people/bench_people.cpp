@@ -64,8 +64,9 @@ void timed_update(PersonTracker& tracker, const PeopleInput& in, PeopleOutput& o
 class StartScorer {
  public:
   explicit StartScorer(int partner_id) : partner_id_(partner_id) {}
-  void score(double stamp_s, const Eigen::Isometry2d& T_odom_table, const std::vector<synth::PersonTruth>& people,
-             const std::vector<PersonTrack>& tracks, Result& r) {
+  void score(double stamp_s, const Eigen::Isometry2d& T_odom_table,
+             const std::vector<synth::PersonTruth>& people, const std::vector<PersonTrack>& tracks,
+             Result& r) {
     const Eigen::Isometry2d T_table_odom = T_odom_table.inverse();
     bool truly_there = false;
     for (const synth::PersonTruth& p : people) {
@@ -127,14 +128,16 @@ Result run_synthetic(const synth::Scenario& sc, unsigned seed) {
 // --trace SCENE: one line per scan pair with the truth and the confirmed tracks (stderr).
 std::string g_trace;
 
-void trace_frame(double t_s, const std::vector<synth::PersonTruth>& people, const std::vector<PersonTrack>& tracks) {
+void trace_frame(double t_s, const std::vector<synth::PersonTruth>& people,
+                 const std::vector<PersonTrack>& tracks) {
   std::fprintf(stderr, "%7.2f |", t_s);
   for (const synth::PersonTruth& p : people)
     std::fprintf(stderr, " p%d (%.2f %.2f) legs %d trunk %d%s |", p.id, p.position_m.x(), p.position_m.y(),
                  p.leg_beams, p.trunk_beams, p.visible() ? "" : " hidden");
   for (const PersonTrack& t : tracks) {
     double nearest = 1e9;
-    for (const synth::PersonTruth& p : people) nearest = std::min(nearest, (p.position_m - t.position_m).norm());
+    for (const synth::PersonTruth& p : people)
+      nearest = std::min(nearest, (p.position_m - t.position_m).norm());
     std::fprintf(stderr, " %s%d (%.2f %.2f) v %.2f legs %d%s%s c %.2f%s", t.confirmed ? "T" : "t", t.id,
                  t.position_m.x(), t.position_m.y(), t.velocity_m_s.norm(), t.legs_this_cycle,
                  t.trunk_this_cycle ? " +trunk" : "", t.occluded ? " occluded" : "", t.confidence,
@@ -260,19 +263,17 @@ void print_section(const char* title, const std::vector<Result>& results, const 
     if (r.start_delay_s >= 0) std::snprintf(start, sizeof start, "%.2f", r.start_delay_s);
     std::printf(
         "%-18s %6d | %7.4f %7.4f | %7.4f %7.4f | %6d %6d %6d %6d | %7.3f %7s | %6.3f %6.3f %7.3f %7.3f\n",
-        r.name.c_str(), r.frames, r.legs.precision(), r.legs.recall(), r.people.precision(), r.people.recall(),
-        r.partner_id_switches, r.partner_losses, r.id_switches, r.losses, r.partner_tracked_fraction, start,
-        c.mean, c.median, c.p99, c.max);
+        r.name.c_str(), r.frames, r.legs.precision(), r.legs.recall(), r.people.precision(),
+        r.people.recall(), r.partner_id_switches, r.partner_losses, r.id_switches, r.losses,
+        r.partner_tracked_fraction, start, c.mean, c.median, c.p99, c.max);
   }
   const CostStats cost = stats(total.cost_ms);
-  std::printf(
-      "%-18s %6d | %7.4f %7.4f | %7.4f %7.4f | %6d %6d %6d %6d | %7s %7s | %6.3f %6.3f %7.3f %7.3f\n", "all",
-      total.frames, total.legs.precision(), total.legs.recall(), total.people.precision(), total.people.recall(),
-      total.partner_id_switches, total.partner_losses, total.id_switches, total.losses, "", "", cost.mean,
-      cost.median, cost.p99, cost.max);
+  std::printf("%-18s %6d | %7.4f %7.4f | %7.4f %7.4f | %6d %6d %6d %6d | %7s %7s | %6.3f %6.3f %7.3f %7.3f\n",
+              "all", total.frames, total.legs.precision(), total.legs.recall(), total.people.precision(),
+              total.people.recall(), total.partner_id_switches, total.partner_losses, total.id_switches,
+              total.losses, "", "", cost.mean, cost.median, cost.p99, cost.max);
   std::printf("hard negatives accepted as legs (segments):");
-  for (auto& [k, v] : total.negatives)
-    std::printf("  %s %ld/%ld", k.c_str(), v.first, v.second);
+  for (auto& [k, v] : total.negatives) std::printf("  %s %ld/%ld", k.c_str(), v.first, v.second);
   std::printf("\ntrunk classifier (chest laser segments): precision %.4f, recall %.4f; negatives accepted:",
               total.trunks.precision(), total.trunks.recall());
   for (auto& [k, v] : total.trunk_negatives) std::printf("  %s %ld/%ld", k.c_str(), v.first, v.second);
@@ -292,8 +293,8 @@ void print_section(const char* title, const std::vector<Result>& results, const 
   }
   const CostStats cpu = stats(total.cpu_cost_ms);
   std::printf("\nfalse starts (start condition true with nobody at the far side): %d\n", total.false_starts);
-  std::printf("cost per scan pair, thread CPU time: mean %.3f ms, median %.3f, p99 %.3f, max %.3f\n", cpu.mean,
-              cpu.median, cpu.p99, cpu.max);
+  std::printf("cost per scan pair, thread CPU time: mean %.3f ms, median %.3f, p99 %.3f, max %.3f\n",
+              cpu.mean, cpu.median, cpu.p99, cpu.max);
 }
 
 void print_verdict(const char* kind, const Result& total) {
@@ -332,7 +333,9 @@ int main(int argc, char** argv) {
     } else if (!std::strcmp(argv[i], "--rendered-repeat") && i + 1 < argc) {
       rendered_repeat = static_cast<int>(parse_number(argv[++i], "--rendered-repeat", 1, 1000));
     } else {
-      std::fprintf(stderr, "usage: bench_people [--json] [--seed N] [--repeat N] [--rendered-repeat N] [--trace SCENE]\n");
+      std::fprintf(
+          stderr,
+          "usage: bench_people [--json] [--seed N] [--repeat N] [--rendered-repeat N] [--trace SCENE]\n");
       return 2;
     }
   }
@@ -366,9 +369,10 @@ int main(int argc, char** argv) {
     return 0;
   }
 
-  std::printf("bench_people: seed %u; synthetic: %d repetitions per scenario, rendered: %d (tracker update only "
-              "is timed)\n",
-              seed, repeat, rendered_repeat);
+  std::printf(
+      "bench_people: seed %u; synthetic: %d repetitions per scenario, rendered: %d (tracker update only "
+      "is timed)\n",
+      seed, repeat, rendered_repeat);
   std::printf(
       "P/R: precision/recall (legs per segment, persons per frame: confirmed tracks vs people in\n"
       "view within %.0f m, matched within 0.5 m); pIDsw/pLost: partner ID switches / track losses;\n"

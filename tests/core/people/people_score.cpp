@@ -63,8 +63,9 @@ namespace {
 // One classifier on the segments of one scan: hits and misses (by reject reason) on the
 // segments of class `positive`, acceptances per class among the others.
 template <class Classify>
-void score_classifier(const std::vector<Segment>& segments, const std::vector<synth::Tag>& tags, Label positive,
-                      Classify classify, Counts& counts, std::map<std::string, std::pair<long, long>>& negatives,
+void score_classifier(const std::vector<Segment>& segments, const std::vector<synth::Tag>& tags,
+                      Label positive, Classify classify, Counts& counts,
+                      std::map<std::string, std::pair<long, long>>& negatives,
                       std::map<std::string, long>& missed) {
   for (const Segment& s : segments) {
     const synth::Tag tag = segment_tag(s, tags);
@@ -89,8 +90,8 @@ void SequenceScorer::score_segments(const std::vector<Segment>& segments, const 
                                     Result& r) const {
   score_classifier(
       segments, tags, Label::leg,
-      [&](const SegmentFeatures& f) { return classify_leg(f, angle_increment_rad, params); }, r.legs, r.negatives,
-      r.missed_legs);
+      [&](const SegmentFeatures& f) { return classify_leg(f, angle_increment_rad, params); }, r.legs,
+      r.negatives, r.missed_legs);
 }
 
 void SequenceScorer::score_trunk_segments(const std::vector<Segment>& segments,

@@ -31,11 +31,11 @@ struct Result {
   int partner_id_switches = 0, partner_losses = 0, id_switches = 0, losses = 0;
   double partner_tracked_fraction = 0;  // visible frames with the partner matched
   int false_starts = 0;
-  double start_delay_s = -1;                // after the partner's true arrival; -1 = never / n.a.
+  double start_delay_s = -1;                  // after the partner's true arrival; -1 = never / n.a.
   std::map<std::string, long> missed_legs;    // reject reason -> leg segments
   std::map<std::string, long> missed_trunks;  // reject reason -> trunk segments
-  std::vector<double> cost_ms;              // wall time per update
-  std::vector<double> cpu_cost_ms;          // this thread's CPU time per update (no preemption)
+  std::vector<double> cost_ms;                // wall time per update
+  std::vector<double> cpu_cost_ms;            // this thread's CPU time per update (no preemption)
   // Adds another run's counts (partner_tracked_fraction is summed: divide afterwards).
   void add(const Result& other);
 };

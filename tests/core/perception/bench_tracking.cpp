@@ -284,8 +284,8 @@ void run_method(const Sequence& seq, int first_scored, const std::string& name, 
     const Eigen::Isometry3d E = f.T_camera_object.inverse() * e.T_camera_object;
     const double et = E.translation().norm();
     const double er = Eigen::AngleAxisd(E.linear()).angle() * 180 / M_PI;
-    const double ep = world_pitch(f.T_world_camera * e.T_camera_object) -
-                      world_pitch(f.T_world_camera * f.T_camera_object);
+    const double ep =
+        world_pitch(f.T_world_camera * e.T_camera_object) - world_pitch(f.T_world_camera * f.T_camera_object);
     const bool failed = e.lost || !(et <= 0.02 && er <= 2.0);
     if (failed) {
       ++st.failures;
@@ -354,8 +354,8 @@ int main(int argc, char** argv) {
     }
     Sequence& s = sequences.front();
     if (tum_model_frames < 1 || tum_model_frames >= static_cast<int>(s.frames.size())) {
-      std::fprintf(stderr, "bench_tracking: --tum-model-frames must be in [1, %zu), got %d\n", s.frames.size(),
-                   tum_model_frames);
+      std::fprintf(stderr, "bench_tracking: --tum-model-frames must be in [1, %zu), got %d\n",
+                   s.frames.size(), tum_model_frames);
       return 2;
     }
     // Training views: the K frames nearest the table (a recording starts far away, where

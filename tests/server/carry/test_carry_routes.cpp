@@ -224,15 +224,21 @@ TEST_F(CarryRoutesTest, RobotDescriptionForTheDashboard) {
 TEST_F(CarryRoutesTest, OpenApiListsEveryCarryRoute) {
   const json doc = call_json("GET", "/api/openapi.json");
   const json& paths = doc.at("paths");
-  const std::vector<std::pair<std::string, std::string>> expected = {
-      {"/api/tasks", "post"},          {"/api/tasks", "get"},
-      {"/api/tasks/{id}", "get"},      {"/api/tasks/{id}/cancel", "post"},
-      {"/api/experiments", "post"},    {"/api/experiments/{id}", "get"},
-      {"/api/parcours", "get"},        {"/api/parcours/{name}", "get"},
-      {"/api/parcours/{name}", "put"}, {"/api/telemetry", "get"},
-      {"/api/camera/rgb.png", "get"},  {"/api/camera/depth.png", "get"},
-      {"/api/surfels", "get"},         {"/api/surfels/associations", "get"},
-      {"/api/robot", "get"}};
+  const std::vector<std::pair<std::string, std::string>> expected = {{"/api/tasks", "post"},
+                                                                     {"/api/tasks", "get"},
+                                                                     {"/api/tasks/{id}", "get"},
+                                                                     {"/api/tasks/{id}/cancel", "post"},
+                                                                     {"/api/experiments", "post"},
+                                                                     {"/api/experiments/{id}", "get"},
+                                                                     {"/api/parcours", "get"},
+                                                                     {"/api/parcours/{name}", "get"},
+                                                                     {"/api/parcours/{name}", "put"},
+                                                                     {"/api/telemetry", "get"},
+                                                                     {"/api/camera/rgb.png", "get"},
+                                                                     {"/api/camera/depth.png", "get"},
+                                                                     {"/api/surfels", "get"},
+                                                                     {"/api/surfels/associations", "get"},
+                                                                     {"/api/robot", "get"}};
   for (const auto& [path, method] : expected) {
     ASSERT_TRUE(paths.contains(path)) << path;
     ASSERT_TRUE(paths.at(path).contains(method)) << method << " " << path;

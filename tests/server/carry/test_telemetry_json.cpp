@@ -80,7 +80,8 @@ TEST(TelemetryJson, CameraStampTrackerTimeAndCollisionPlaces) {
   CarryRobotSnapshot snap;
   sim::WorldGroundTruth truth;
   sim::WorldScore score;
-  for (int i = 0; i < 25; ++i) score.collisions.push_back({0.5 * i, "robot", "wall " + std::to_string(i), i * 0.1, -1.0});
+  for (int i = 0; i < 25; ++i)
+    score.collisions.push_back({0.5 * i, "robot", "wall " + std::to_string(i), i * 0.1, -1.0});
   const nlohmann::json before = telemetry_json({snap, truth, score, nullptr}, 1);
   EXPECT_TRUE(before["camera"]["stamp_s"].is_null());
   EXPECT_DOUBLE_EQ(before["tracker"]["cycle_ms"].get<double>(), 0.0);

@@ -42,10 +42,11 @@ constexpr double kLabelMargin_m = 0.03;  // 3 sigma of the lasers' range noise
 // but every beam is tested against every part).
 bool hits(const BodyPart& part, const Eigen::Vector3d& p) {
   const Eigen::Vector3d& s = part.shape.size_m;
-  const double reach = (part.shape.kind == ShapeKind::box        ? 0.5 * s.norm()
-                        : part.shape.kind == ShapeKind::cylinder ? std::hypot(std::max(s.x(), s.y()), 0.5 * s.z())
-                                                                 : s.x()) +
-                       kLabelMargin_m;
+  const double reach =
+      (part.shape.kind == ShapeKind::box        ? 0.5 * s.norm()
+       : part.shape.kind == ShapeKind::cylinder ? std::hypot(std::max(s.x(), s.y()), 0.5 * s.z())
+                                                : s.x()) +
+      kLabelMargin_m;
   if ((part.T_world_part.translation() - p).squaredNorm() > reach * reach) return false;
   return part_contains(part, p, kLabelMargin_m);
 }
@@ -67,7 +68,8 @@ Tag label_point(const WorldGroundTruth& gt, const Eigen::Vector3d& p) {
     if (hits(gt.robot.links[i], p)) return {Label::robot_part, static_cast<int>(i)};
   for (std::size_t i = 0; i < gt.obstacles.size(); ++i) {
     const Obstacle& o = gt.obstacles[i];
-    if ((p.head<2>() - o.center_m).norm() <= o.radius_m + kLabelMargin_m && p.z() <= o.height_m + kLabelMargin_m)
+    if ((p.head<2>() - o.center_m).norm() <= o.radius_m + kLabelMargin_m &&
+        p.z() <= o.height_m + kLabelMargin_m)
       return {Label::obstacle, static_cast<int>(i)};
   }
   for (std::size_t i = 0; i < gt.walls.size(); ++i) {
@@ -205,7 +207,8 @@ bool PeopleSceneRun::next() {
   input_.chest_scan = &chest_scan_;
   input_.odometry = odometry;
   input_.T_base_base_laser = planar(model.T_base_base_laser);
-  input_.T_base_chest_laser = planar(model.T_base_torso(trunk.position, torso.position) * model.T_torso_chest_laser);
+  input_.T_base_chest_laser =
+      planar(model.T_base_torso(trunk.position, torso.position) * model.T_torso_chest_laser);
 
   // Scoring only: labels per beam and the people in the odometry frame.
   label_scan(truth_, base_scan_, truth_.robot.T_world_base_laser, base_tags_);
@@ -228,7 +231,8 @@ bool PeopleSceneRun::next() {
     for (const Tag& tag : chest_tags_) p.trunk_beams += tag.label == Label::trunk && tag.owner == id;
   };
   add(truth_.human, kGuideId);
-  for (std::size_t i = 0; i < truth_.passers_by.size(); ++i) add(truth_.passers_by[i], 2 + static_cast<int>(i));
+  for (std::size_t i = 0; i < truth_.passers_by.size(); ++i)
+    add(truth_.passers_by[i], 2 + static_cast<int>(i));
   return true;
 }
 

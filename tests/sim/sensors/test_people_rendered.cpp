@@ -44,7 +44,8 @@ Tracked track(const std::string& scene_name, std::uint64_t seed) {
     }
     // The start condition on the standing table's pose (the truth stands in for the
     // robot's table tracker, which is not under test here).
-    if (people::find_partner_at_far_side(out.tracks, run.T_odom_table())) t.partner_found_s.push_back(run.stamp_s());
+    if (people::find_partner_at_far_side(out.tracks, run.T_odom_table()))
+      t.partner_found_s.push_back(run.stamp_s());
     if (t.guide_arrived_s < 0 && run.world().human_arrived()) t.guide_arrived_s = run.stamp_s();
   }
   scorer.finish(t.score);

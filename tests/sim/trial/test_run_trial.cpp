@@ -207,7 +207,7 @@ TEST(Trial, CarriesParcours1WithPassersByAndKeepsItsPartner) {
   PasserBy ahead;
   ahead.name = "ahead";
   ahead.path_m = {{3.0, -3.2}, {3.0, 7.5}};  // through the walls, as through doors
-  ahead.start_s = 15.8;  // 1 m ahead of the guide when crossing their way
+  ahead.start_s = 15.8;                      // 1 m ahead of the guide when crossing their way
   PasserBy oncoming;
   oncoming.name = "oncoming";
   oncoming.path_m = {{7.5, 1.8}, {-6.3, 1.8}};

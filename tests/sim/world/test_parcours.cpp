@@ -159,15 +159,18 @@ TEST(Parcours, PassersByAndALateGuideAreReadAndValidated) {
     k["passers_by"] = json::array({json::parse(passer)});
     return k;
   };
-  expect_error(with_passer(R"({"path": [[0, 0]]})"), "parcours.passers_by[0].path: must have at least 2 points");
-  expect_error(with_passer(R"({"path": [[0, 0], [0, 0]]})"), "parcours.passers_by[0].path[1]: repeats the previous point");
+  expect_error(with_passer(R"({"path": [[0, 0]]})"),
+               "parcours.passers_by[0].path: must have at least 2 points");
+  expect_error(with_passer(R"({"path": [[0, 0], [0, 0]]})"),
+               "parcours.passers_by[0].path[1]: repeats the previous point");
   expect_error(with_passer(R"({"path": [[0, 0], [1, 0]], "speed": -1})"),
                "parcours.passers_by[0].speed: must be > 0, got -1");
   expect_error(with_passer(R"({"path": [[0, 0], [1, 0]], "speed": 7})"),
                "parcours.passers_by[0].speed: must be <= 2.5 m/s, got 7");
   expect_error(with_passer(R"({"path": [[0, 0], [1, 0]], "start_s": -2})"),
                "parcours.passers_by[0].start_s: must be >= 0, got -2");
-  expect_error(with_passer(R"({"path": [[0, 0], [1, 0]], "stat_s": 2})"), "parcours.passers_by[0].stat_s: unknown field");
+  expect_error(with_passer(R"({"path": [[0, 0], [1, 0]], "stat_s": 2})"),
+               "parcours.passers_by[0].stat_s: unknown field");
   expect_error(with_passer(R"({"speed": 1})"), "parcours.passers_by[0].path: missing required field");
   j = minimal();
   j["passers_by"] = {{"path", {{0, 0}, {1, 0}}}};

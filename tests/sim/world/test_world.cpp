@@ -353,7 +353,8 @@ TEST(World, AGuideArrivingLateIsAbsentThenWalksToTheTableAndOnlyThenLifts) {
   world.step_for(walk_s - 0.5 + 0.1);
   EXPECT_TRUE(world.human_arrived());
   world.fill_ground_truth(gt);
-  EXPECT_NEAR((gt.human.T_world_human.translation().head<2>() - Eigen::Vector2d(0.76, 0.0)).norm(), 0.0, 0.02);
+  EXPECT_NEAR((gt.human.T_world_human.translation().head<2>() - Eigen::Vector2d(0.76, 0.0)).norm(), 0.0,
+              0.02);
   // Now they notice the grasp and lift.
   world.step_for(2.0);
   EXPECT_EQ(world.human().phase(), HumanPhase::lift);
