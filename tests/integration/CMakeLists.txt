@@ -3,6 +3,7 @@ cocarry_test(test_integration_server
   test_serve.cpp
   LIBS Boost::boost nlohmann_json::nlohmann_json Threads::Threads
   LABELS integration)
+target_include_directories(test_integration_server PRIVATE ${COCARRY_SOURCE_DIR})
 # ctest must never run a stale server binary.
 add_dependencies(test_integration_server cocarry)
 add_subdirectory(carry)
