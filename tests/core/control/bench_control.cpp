@@ -3,7 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include "core/control/carry_controller.hpp"
-#include "tests/core/control/test_arm.hpp"
+#include "tests/core/control/carry_input.hpp"
 
 namespace cocarry {
 namespace {
@@ -11,15 +11,7 @@ namespace {
 constexpr double kTargetUs = 50.0;
 
 CarryControlInput carry_input(const RobotModel& model) {
-  CarryControlInput in;
-  const Vector7d ql = test::carry_posture(Side::left), qr = test::carry_posture(Side::right);
-  for (int i = 0; i < kArmDof; ++i) {
-    in.q_left_rad[i] = ql[i];
-    in.q_right_rad[i] = qr[i];
-  }
-  in.T_torso_left_target = forward_kinematics(model.left_arm, ql);
-  in.T_torso_right_target = forward_kinematics(model.right_arm, qr);
-  in.left_compliance = in.right_compliance = kCarryCompliance;
+  CarryControlInput in = test::carry_posture_input(model);
   in.follow_base = true;
   return in;
 }

@@ -7,7 +7,7 @@
 #include <new>
 
 #include "core/control/carry_controller.hpp"
-#include "tests/core/control/test_arm.hpp"
+#include "tests/core/control/carry_input.hpp"
 
 // Counts heap allocations in this test binary, to check that the control cycle has none.
 namespace {
@@ -25,15 +25,7 @@ namespace cocarry {
 namespace {
 
 CarryControlInput grasp_input(const RobotModel& model) {
-  CarryControlInput in;
-  const Vector7d ql = test::carry_posture(Side::left), qr = test::carry_posture(Side::right);
-  for (int i = 0; i < kArmDof; ++i) {
-    in.q_left_rad[i] = ql[i];
-    in.q_right_rad[i] = qr[i];
-  }
-  in.T_torso_left_target = forward_kinematics(model.left_arm, ql);
-  in.T_torso_right_target = forward_kinematics(model.right_arm, qr);
-  in.left_compliance = in.right_compliance = kCarryCompliance;
+  CarryControlInput in = test::carry_posture_input(model);
   in.trunk_height_m = 0.2;
   return in;
 }
