@@ -1,6 +1,7 @@
 #include "core/task/carry_robot.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <optional>
@@ -99,6 +100,38 @@ struct CarryRobot::Impl {
   LaserScan base_scan, chest_scan;
   bool chest_pending = false;  // a chest scan arrived since the last people update
   int hand_error_frames = 0;   // consecutive frames with the hands off the grasp points
+
+  // Where the base and the camera were at recent cycles: a frame is placed where the
+  // robot was at its exposure, since the camera delivers it with a latency during which
+  // the robot moves on. 32 cycles span 0.3 s at 100 Hz.
+  struct StampedPose {
+    double t_s = -1;
+    Eigen::Isometry3d T_odom_base = Eigen::Isometry3d::Identity();
+    Eigen::Isometry3d T_base_camera = Eigen::Isometry3d::Identity();
+  };
+  std::array<StampedPose, 32> pose_history;
+  std::size_t pose_history_next = 0;
+
+  void remember_pose(double t_s) {
+    StampedPose& p = pose_history[pose_history_next];
+    pose_history_next = (pose_history_next + 1) % pose_history.size();
+    p.t_s = t_s;
+    p.T_odom_base = planar_pose(odometry.x_m, odometry.y_m, odometry.yaw_rad);
+    p.T_base_camera = T_base_camera();
+  }
+
+  // The latest remembered pose at or before t_s, else the oldest one kept. Precondition:
+  // remember_pose() ran this cycle.
+  const StampedPose& pose_at(double t_s) const {
+    const StampedPose* best = nullptr;
+    const StampedPose* oldest = nullptr;
+    for (const StampedPose& p : pose_history) {
+      if (p.t_s < 0) continue;
+      if (!oldest || p.t_s < oldest->t_s) oldest = &p;
+      if (p.t_s <= t_s + 1e-6 && (!best || p.t_s > best->t_s)) best = &p;
+    }
+    return best ? *best : *oldest;
+  }
 
   // Table estimate.
   Eigen::Isometry3d T_odom_table = Eigen::Isometry3d::Identity();
@@ -246,8 +279,9 @@ struct CarryRobot::Impl {
 
   // table_held: the robot holds the table (also while relocalizing during a carry).
   void process_frame(bool table_held, CarryRobotSnapshot& snap) {
-    const Eigen::Isometry3d T_base_cam = T_base_camera();
-    const Eigen::Isometry3d T_odom_base = planar_pose(odometry.x_m, odometry.y_m, odometry.yaw_rad);
+    const StampedPose& exposure = pose_at(frame.stamp_s);
+    const Eigen::Isometry3d T_base_cam = exposure.T_base_camera;
+    const Eigen::Isometry3d T_odom_base = exposure.T_odom_base;
     // A held table moves with the robot; a standing one stays put in the odometry frame.
     const Eigen::Isometry3d T_base_table_guess =
         (has_estimate && table_held) ? T_base_table : T_odom_base.inverse() * T_odom_table;
@@ -340,6 +374,8 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
     m.trunk_goal_m = m.trunk.position;
     m.initialised = true;
   }
+
+  m.remember_pose(t_s);
 
   // 2. Perception.
   if (devices.camera && check(devices.camera->read(m.frame)) == DeviceStatus::ok)

@@ -21,41 +21,116 @@ bool SampleClock::due(double now_s) {
 }
 
 SimRgbdCamera::SimRgbdCamera(const Scene& scene, const RgbdRendererParams& params, TimeSource now_s,
-                             PoseSource T_world_camera, double rate_hz)
+                             PoseSource T_world_camera, double rate_hz, double latency_s,
+                             CaptureHook before_capture)
     : scene_(scene),
       renderer_(params),
       now_s_(std::move(now_s)),
       pose_(std::move(T_world_camera)),
-      clock_(rate_hz) {
+      clock_(rate_hz),
+      latency_s_(latency_s),
+      before_capture_(std::move(before_capture)) {
   if (!now_s_ || !pose_) throw std::invalid_argument("SimRgbdCamera: time and pose sources must be set");
+  // One frame in flight at most: a longer latency would need a scene per frame.
+  if (!(latency_s >= 0 && latency_s <= 1.0 / rate_hz + 1e-12))
+    throw std::invalid_argument("SimRgbdCamera: latency_s must be in [0, 1 / rate_hz], got " +
+                                std::to_string(latency_s));
+  if (latency_s_ > 0) thread_ = std::thread([this] { render_loop(); });
+}
+
+SimRgbdCamera::~SimRgbdCamera() {
+  if (!thread_.joinable()) return;
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  thread_.join();
+}
+
+void SimRgbdCamera::render(Capture& c) {
+  renderer_.render(scene_, c.T_world_camera, c.stamp_s, c.index, c.frame);
+  if (c.covered) {
+    std::fill(c.frame.rgb.begin(), c.frame.rgb.end(), std::uint8_t{0});
+    std::fill(c.frame.depth_m.begin(), c.frame.depth_m.end(), 0.0f);
+  }
+}
+
+void SimRgbdCamera::render_loop() {
+  std::unique_lock lock(mutex_);
+  for (;;) {
+    wake_.wait(lock, [this] { return render_requested_ || stop_; });
+    if (stop_) return;
+    lock.unlock();
+    render(pending_);
+    lock.lock();
+    render_requested_ = false;
+    wake_.notify_all();
+  }
+}
+
+void SimRgbdCamera::wait_rendered() {
+  std::unique_lock lock(mutex_);
+  wake_.wait(lock, [this] { return !render_requested_; });
+}
+
+void SimRgbdCamera::capture(double now_s) {
+  if (before_capture_) before_capture_();
+  pending_.T_world_camera = pose_();
+  pending_.stamp_s = now_s;
+  pending_.index = clock_.sample_index();
+  pending_.covered = covered_;
+  in_flight_ = true;
+  if (latency_s_ == 0) {
+    render(pending_);
+    return;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    render_requested_ = true;
+  }
+  wake_.notify_all();
 }
 
 DeviceStatus SimRgbdCamera::read(RgbdFrame& frame) {
   const double now = now_s_();
-  if (!clock_.due(now)) return DeviceStatus::no_data;
-  last_T_world_camera_ = pose_();
-  renderer_.render(scene_, last_T_world_camera_, now, clock_.sample_index(), frame);
-  if (covered_) {
-    std::fill(frame.rgb.begin(), frame.rgb.end(), std::uint8_t{0});
-    std::fill(frame.depth_m.begin(), frame.depth_m.end(), 0.0f);
+  auto deliver = [&] {
+    if (latency_s_ > 0) wait_rendered();
+    std::swap(frame, pending_.frame);  // buffers trade places: no copy, no allocation
+    last_T_world_camera_ = pending_.T_world_camera;
+    in_flight_ = false;
+    ++frames_;
+    return true;
+  };
+  bool delivered = false;
+  // The epsilon absorbs sim time summed from steps landing a hair below stamp + latency.
+  if (in_flight_ && now >= pending_.stamp_s + latency_s_ - 1e-6) delivered = deliver();
+  if (clock_.due(now)) {
+    // Still in flight when the next frame is due (a latency near the period with read
+    // times off the frame grid): delivered now, a little early, so that one scene and
+    // one frame in flight suffice.
+    if (in_flight_) delivered = deliver();
+    capture(now);
+    if (latency_s_ == 0) delivered = deliver();
   }
-  ++frames_;
-  return DeviceStatus::ok;
+  return delivered ? DeviceStatus::ok : DeviceStatus::no_data;
 }
 
 SimLaserScanner::SimLaserScanner(const Scene& scene, const LaserParams& params, TimeSource now_s,
-                                 PoseSource T_world_laser)
+                                 PoseSource T_world_laser, CaptureHook before_capture)
     : scene_(scene),
       renderer_(params),
       now_s_(std::move(now_s)),
       pose_(std::move(T_world_laser)),
-      clock_(params.scan_rate_hz) {
+      clock_(params.scan_rate_hz),
+      before_capture_(std::move(before_capture)) {
   if (!now_s_ || !pose_) throw std::invalid_argument("SimLaserScanner: time and pose sources must be set");
 }
 
 DeviceStatus SimLaserScanner::read(LaserScan& scan) {
   const double now = now_s_();
   if (!clock_.due(now)) return DeviceStatus::no_data;
+  if (before_capture_) before_capture_();
   last_T_world_laser_ = pose_();
   renderer_.render(scene_, last_T_world_laser_, now, clock_.sample_index(), scan);
   ++scans_;

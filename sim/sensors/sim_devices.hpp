@@ -1,11 +1,21 @@
 #pragma once
 // Simulated RGB-D camera and laser scanners behind core's device interfaces. They
-// render the current (committed) scene when a new frame is due by sim time and report
+// capture the current (committed) scene when a new sample is due by sim time and report
 // no_data in between. The sensor pose comes from a callback (the world's kinematics)
 // and is kept only as ground truth for scoring and recording, never in the frame.
+//
+// The camera may deliver with a latency, as a Kinect does: a frame exposed at t reaches
+// read() at the first call at or after t + latency, stamped t. The latency is what
+// lets the frame render on a thread of its own while the world simulates on: the render
+// only reads the scene as it was committed at exposure, so the scene must stay
+// untouched until the frame is delivered (give the camera a scene of its own), and the
+// result is the same however fast the render thread runs.
 
+#include <condition_variable>
 #include <cstdint>
 #include <functional>
+#include <mutex>
+#include <thread>
 
 #include <Eigen/Geometry>
 
@@ -18,6 +28,10 @@ namespace cocarry::sim {
 
 using TimeSource = std::function<double()>;             // sim time [s]
 using PoseSource = std::function<Eigen::Isometry3d()>;  // T_world_sensor at the current sim time
+// Called on the reading thread when a sample is captured, before the pose source: brings
+// the sensor's scene to the current sim time (and commits it). Empty: the scene is kept
+// current by its owner.
+using CaptureHook = std::function<void()>;
 
 // Decides when a sensor running at rate_hz has a new sample: sample k is due at
 // k / rate_hz; counting samples keeps the schedule free of accumulated rounding.
@@ -35,8 +49,15 @@ class SampleClock {
 
 class SimRgbdCamera final : public RgbdCamera {
  public:
+  // latency_s in [0, 1 / rate_hz]: 0 renders inside read(); more renders on a thread of
+  // the camera's own between exposure and delivery. Throws std::invalid_argument for a
+  // latency outside that range or missing sources.
   SimRgbdCamera(const Scene& scene, const RgbdRendererParams& params, TimeSource now_s,
-                PoseSource T_world_camera, double rate_hz = 30.0);
+                PoseSource T_world_camera, double rate_hz = 30.0, double latency_s = 0.0,
+                CaptureHook before_capture = {});
+  ~SimRgbdCamera() override;
+  SimRgbdCamera(const SimRgbdCamera&) = delete;
+  SimRgbdCamera& operator=(const SimRgbdCamera&) = delete;
   DeviceStatus read(RgbdFrame& frame) override;
 
   // A staged fault: while covered (a hand or a cloth over the lens) frames keep coming
@@ -46,24 +67,48 @@ class SimRgbdCamera final : public RgbdCamera {
 
   // Ground truth of the last frame returned by read() (sim only).
   const Eigen::Isometry3d& last_T_world_camera() const { return last_T_world_camera_; }
-  std::uint64_t frames_rendered() const { return frames_; }
-  const RgbdRenderer& renderer() const { return renderer_; }
+  std::uint64_t frames_rendered() const { return frames_; }  // frames delivered by read()
+  double latency_s() const { return latency_s_; }
 
  private:
+  // The frame being exposed or rendered, and what it was exposed with.
+  struct Capture {
+    RgbdFrame frame;
+    Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
+    double stamp_s = 0;
+    std::uint64_t index = 0;
+    bool covered = false;
+  };
+  void capture(double now_s);
+  void render(Capture& c);
+  void render_loop();
+  void wait_rendered();
+
   const Scene& scene_;
   RgbdRenderer renderer_;
   TimeSource now_s_;
   PoseSource pose_;
   SampleClock clock_;
+  double latency_s_;
+  CaptureHook before_capture_;
+  Capture pending_;
+  bool in_flight_ = false;  // pending_ was captured and is not delivered yet
   Eigen::Isometry3d last_T_world_camera_ = Eigen::Isometry3d::Identity();
   std::uint64_t frames_ = 0;
   bool covered_ = false;
+
+  // Render thread (latency > 0 only): renders pending_ when render_requested_.
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool render_requested_ = false, stop_ = false;
+  std::thread thread_;
 };
 
 class SimLaserScanner final : public LaserScanner {
  public:
   // Scans at params.scan_rate_hz.
-  SimLaserScanner(const Scene& scene, const LaserParams& params, TimeSource now_s, PoseSource T_world_laser);
+  SimLaserScanner(const Scene& scene, const LaserParams& params, TimeSource now_s, PoseSource T_world_laser,
+                  CaptureHook before_capture = {});
   DeviceStatus read(LaserScan& scan) override;
 
   const Eigen::Isometry3d& last_T_world_laser() const { return last_T_world_laser_; }
@@ -75,6 +120,7 @@ class SimLaserScanner final : public LaserScanner {
   TimeSource now_s_;
   PoseSource pose_;
   SampleClock clock_;
+  CaptureHook before_capture_;
   Eigen::Isometry3d last_T_world_laser_ = Eigen::Isometry3d::Identity();
   std::uint64_t scans_ = 0;
 };

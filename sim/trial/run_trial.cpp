@@ -1,6 +1,7 @@
 #include "sim/trial/run_trial.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -42,23 +43,48 @@ void validate(const TrialConfig& c) {
   if (c.pace < 0) throw std::invalid_argument("trial.pace: must be >= 0, got " + std::to_string(c.pace));
   if (c.camera_outage.duration_s < 0 || c.camera_outage.start_s < 0)
     throw std::invalid_argument("trial.camera_outage: start_s and duration_s must be >= 0");
+  if (c.camera_latency_s && !(*c.camera_latency_s >= 0 && *c.camera_latency_s <= 1.0 / c.camera_rate_hz))
+    throw std::invalid_argument("trial.camera_latency_s: must be in [0, 1 / camera_rate_hz], got " +
+                                std::to_string(*c.camera_latency_s));
   if (c.control_rate_hz > c.world.physics_rate_hz)
     throw std::invalid_argument("trial.control_rate_hz: must not exceed the physics rate");
 }
+
+double camera_latency_s(const TrialConfig& c) { return c.camera_latency_s.value_or(1.0 / c.camera_rate_hz); }
 
 }  // namespace
 
 TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
   validate(config);
+  // The table model is learned (or loaded) once per process, before the first trial's
+  // clock starts: it is the robot's prior knowledge, not part of a trial.
+  const ObjectModel& table_model = default_table_object_model();
   const auto wall_start = std::chrono::steady_clock::now();
   static const hw::RobotDescription robot_description = hw::load_default_robot();
 
   WorldParams world_params = config.world;
   world_params.seed = config.seed;
   World world(config.parcours, robot_description, world_params);
+  // Ground truth of the current step, filled when something asks for it (a sensor's
+  // capture, telemetry), not every cycle.
   WorldGroundTruth truth;
   world.fill_ground_truth(truth);
-  WorldScene scene(truth);
+  double truth_at_s = world.now_s();
+  auto current_truth = [&]() -> const WorldGroundTruth& {
+    if (truth_at_s != world.now_s()) {
+      world.fill_ground_truth(truth);
+      truth_at_s = world.now_s();
+    }
+    return truth;
+  };
+  // The camera has a scene of its own, which a frame in flight renders from while the
+  // lasers' scene moves on (see SimRgbdCamera).
+  WorldScene camera_scene(truth), laser_scene(truth);
+  // Truth at the exposures of the frame in flight and of the one delivered before it.
+  std::array<WorldGroundTruth, 2> exposure_truth;
+  std::uint64_t exposures = 0;
+  const WorldGroundTruth* exposed = &truth;
+  double laser_scene_at_s = world.now_s();
 
   RgbdRendererParams camera_params;
   camera_params.kinect.width = config.camera_width;
@@ -66,18 +92,29 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
   camera_params.threads = config.render_threads;
   camera_params.seed = config.seed * 7919 + 1;
   SimRgbdCamera camera(
-      scene.scene(), camera_params, [&] { return world.now_s(); }, [&] { return truth.robot.T_world_camera; },
-      config.camera_rate_hz);
+      camera_scene.scene(), camera_params, [&] { return world.now_s(); },
+      [&] { return exposed->robot.T_world_camera; }, config.camera_rate_hz, camera_latency_s(config),
+      [&] {
+        WorldGroundTruth& t = exposure_truth[exposures++ % exposure_truth.size()];
+        t = current_truth();
+        camera_scene.update(t);
+        exposed = &t;
+      });
+  auto update_laser_scene = [&] {
+    if (laser_scene_at_s == world.now_s()) return;  // both lasers scan in this step
+    laser_scene.update(current_truth());
+    laser_scene_at_s = world.now_s();
+  };
   LaserParams base_laser_params = sick_s300_params();
   base_laser_params.seed = config.seed * 7919 + 2;
   LaserParams chest_laser_params_ = chest_laser_params();
   chest_laser_params_.seed = config.seed * 7919 + 3;
   SimLaserScanner base_laser(
-      scene.scene(), base_laser_params, [&] { return world.now_s(); },
-      [&] { return truth.robot.T_world_base_laser; });
+      laser_scene.scene(), base_laser_params, [&] { return world.now_s(); },
+      [&] { return truth.robot.T_world_base_laser; }, update_laser_scene);
   SimLaserScanner chest_laser(
-      scene.scene(), chest_laser_params_, [&] { return world.now_s(); },
-      [&] { return truth.robot.T_world_chest_laser; });
+      laser_scene.scene(), chest_laser_params_, [&] { return world.now_s(); },
+      [&] { return truth.robot.T_world_chest_laser; }, update_laser_scene);
 
   RobotDevices devices = world.devices();
   devices.camera = &camera;
@@ -100,7 +137,7 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
   table.T_odom_table_prior = planar_pose(config.parcours.robot_start).inverse() * planar_pose(prior) *
                              Eigen::Translation3d(0, 0, table.height_m);
 
-  CarryRobot robot(robot_description.model, default_table_object_model(), table, config.robot);
+  CarryRobot robot(robot_description.model, table_model, table, config.robot);
 
   TrialResult result;
   result.parcours = config.parcours.name;
@@ -124,8 +161,6 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
   const auto max_pace_lag = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(2.0 / (config.control_rate_hz * std::max(config.pace, 1e-9))));
   while (world.now_s() < config.max_sim_time_s) {
-    world.fill_ground_truth(truth);
-    scene.update(truth);
     if (outage.duration_s > 0) {
       const double from_s = outage.from_walk_start ? world.score().walk_start_s : 0.0;
       const double t_s = world.now_s() - from_s - outage.start_s;
@@ -140,7 +175,9 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
       track_ms.push_back(frame_cycle_ms);
       ++result.tracker.frames;
       if (snap.track.lost) ++result.tracker.lost_frames;
-      if (observer) observer->on_frame(robot.last_frame(), truth);
+      if (observer)
+        observer->on_frame(robot.last_frame(),
+                           exposure_truth[(camera.frames_rendered() - 1) % exposure_truth.size()]);
     }
     const std::string current = to_string(snap.phase);
     if (current != phase_name) {
@@ -150,7 +187,7 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
       if (observer) observer->on_phase(current, world.now_s());
     }
     if (observer && telemetry_clock.due(world.now_s())) {
-      observer->on_telemetry({snap, truth, world.score(),
+      observer->on_telemetry({snap, current_truth(), world.score(),
                               camera.frames_rendered() > 0 ? &robot.last_frame() : nullptr, frame_cycle_ms});
     }
     if (observer && observer->cancel_requested()) robot.cancel();

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 
 #include "core/task/carry_robot.hpp"
 #include "sim/trial/trial_result.hpp"
@@ -31,6 +32,9 @@ struct TrialConfig {
   double control_rate_hz = 100.0;
   double camera_rate_hz = 20.0;
   int camera_width = 160, camera_height = 120;
+  // Exposure to delivery [s], in [0, 1 / camera_rate_hz]; default one frame period, as a
+  // Kinect delivers. The next frame renders on a thread of its own meanwhile.
+  std::optional<double> camera_latency_s;
   double max_sim_time_s = 400.0;  // the trial fails when it takes longer
   double pace = 0.0;              // 0: as fast as possible; 1: real time; 2: twice as fast ...
   double telemetry_rate_hz = 20.0;

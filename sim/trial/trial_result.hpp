@@ -50,7 +50,7 @@ struct TrialResult {
   double hand_grasp_error_m = kNotReached;  // robot hands vs grasp points at lift time
   std::vector<PhaseInterval> phases;
   double sim_time_s = 0;
-  double wall_time_s = 0;
+  double wall_time_s = 0;  // of the trial itself, without learning or loading the table model
   TrackerStats tracker;
 };
 

@@ -140,6 +140,88 @@ TEST(SimDevices, CameraDeliversAt30HzOfSimTimeAndNoDataBetween) {
   EXPECT_EQ(scan.ranges_m.size(), 541u);
 }
 
+TEST(SimDevices, LatentCameraDeliversEachFrameOnePeriodLateWithItsExposureAndPixels) {
+  WorldGroundTruth gt = make_demo_carry_world(0.0);
+  WorldScene latent_world(gt), direct_world(gt);
+  double now = 0.0;
+  int captures = 0;
+  const Eigen::Isometry3d T_world_camera0 = gt.robot.T_world_camera;
+  // The scene changes at every capture (the camera turns), so a frame rendered from the
+  // scene as it is at delivery would differ from the one exposed.
+  auto pose_at = [&](double t) {
+    return T_world_camera0 * Eigen::AngleAxisd(0.3 * t, Eigen::Vector3d::UnitY());
+  };
+  SimRgbdCamera latent(
+      latent_world.scene(), RgbdRendererParams{}, [&] { return now; }, [&] { return pose_at(now); }, 20.0,
+      0.05,
+      [&] {
+        ++captures;
+        gt.table.parts[0].T_world_part.translation().z() += 0.01;
+        latent_world.update(gt);
+      });
+  SimRgbdCamera direct(
+      direct_world.scene(), RgbdRendererParams{}, [&] { return now; }, [&] { return pose_at(now); }, 20.0);
+  std::vector<RgbdFrame> exposed;
+  RgbdFrame latent_frame, direct_frame;
+  int delivered = 0;
+  for (int step = 0; step <= 1000; ++step) {  // 1 s at 1 kHz
+    now = step * 0.001;
+    const bool latent_ok = latent.read(latent_frame) == DeviceStatus::ok;
+    direct_world.update(gt);  // as the latent camera's hook left it at its last capture
+    if (direct.read(direct_frame) == DeviceStatus::ok) exposed.push_back(direct_frame);
+    if (latent_ok) {
+      ASSERT_LT(static_cast<std::size_t>(delivered), exposed.size());
+      const RgbdFrame& expected = exposed[static_cast<std::size_t>(delivered)];
+      EXPECT_NEAR(latent_frame.stamp_s, now - 0.05, 1e-9);
+      EXPECT_EQ(latent_frame.stamp_s, expected.stamp_s);
+      EXPECT_EQ(latent_frame.depth_m, expected.depth_m) << "frame " << delivered;
+      EXPECT_EQ(latent_frame.rgb, expected.rgb) << "frame " << delivered;
+      EXPECT_TRUE(latent.last_T_world_camera().isApprox(pose_at(latent_frame.stamp_s)));
+      ++delivered;
+    }
+  }
+  EXPECT_EQ(captures, 21);   // exposures at 0, 0.05, ..., 1.0
+  EXPECT_EQ(delivered, 20);  // the last one is still in flight
+  EXPECT_EQ(latent.frames_rendered(), 20u);
+}
+
+TEST(SimDevices, LatentCameraDeliversEarlyRatherThanHoldTwoFrames) {
+  const WorldGroundTruth gt = make_demo_carry_world(0.0);
+  WorldScene world(gt);
+  double now = 0.0;
+  // 30 Hz read every 10 ms: exposures at 0, 40, 70, 100 ms; with a full period of latency
+  // the frame of 40 ms would be due at 73.3 ms, after the next exposure at 70 ms.
+  SimRgbdCamera camera(
+      world.scene(), RgbdRendererParams{}, [&] { return now; }, [&] { return gt.robot.T_world_camera; }, 30.0,
+      1.0 / 30.0);
+  RgbdFrame frame;
+  std::vector<std::pair<double, double>> stamp_and_delivery;
+  for (int step = 0; step <= 10; ++step) {
+    now = step * 0.01;
+    if (camera.read(frame) == DeviceStatus::ok) stamp_and_delivery.emplace_back(frame.stamp_s, now);
+  }
+  ASSERT_EQ(stamp_and_delivery.size(), 3u);
+  EXPECT_DOUBLE_EQ(stamp_and_delivery[0].first, 0.0);
+  EXPECT_DOUBLE_EQ(stamp_and_delivery[0].second, 0.04);
+  EXPECT_DOUBLE_EQ(stamp_and_delivery[1].first, 0.04);
+  EXPECT_DOUBLE_EQ(stamp_and_delivery[1].second, 0.07);  // early: the next one is exposed
+  EXPECT_DOUBLE_EQ(stamp_and_delivery[2].first, 0.07);
+  EXPECT_DOUBLE_EQ(stamp_and_delivery[2].second, 0.1);
+}
+
+TEST(SimDevices, CameraRejectsALatencyBeyondOnePeriod) {
+  const WorldGroundTruth gt = make_demo_carry_world(0.0);
+  WorldScene world(gt);
+  auto make = [&](double latency_s) {
+    SimRgbdCamera camera(
+        world.scene(), RgbdRendererParams{}, [] { return 0.0; }, [&] { return gt.robot.T_world_camera; },
+        20.0, latency_s);
+  };
+  EXPECT_NO_THROW(make(0.05));
+  EXPECT_THROW(make(0.051), std::invalid_argument);
+  EXPECT_THROW(make(-0.01), std::invalid_argument);
+}
+
 TEST(SampleClock, RejectsNonPositiveRate) { EXPECT_THROW(SampleClock(0.0), std::invalid_argument); }
 
 }  // namespace

@@ -62,6 +62,37 @@ TEST(Trial, ApproachesAndGraspsTheTableFromARoughMapPrior) {
   EXPECT_EQ(r.tracker.lost_frames, 0);
 }
 
+TEST(Trial, StandingTableStaysPutInTheOdometryFrameWhileTheBaseDrivesUpToIt) {
+  // The camera delivers each frame one period (50 ms) after its exposure; the robot must
+  // place the frame where it was at the exposure, or the standing table's estimate moves
+  // with the base (0.35 m/s here) and the tracker starts from a guess that is off.
+  class Approach : public TrialObserver {
+   public:
+    void on_telemetry(const TrialTelemetry& t) override {
+      if (t.robot.phase != CarryPhase::approach || !t.robot.table_tracked) return;
+      const Odometry& o = t.robot.odometry;
+      if (std::hypot(o.twist.vx_m_s, o.twist.vy_m_s) < 0.15) return;
+      const Eigen::Isometry3d T_odom_base =
+          Eigen::Translation3d(o.x_m, o.y_m, 0) * Eigen::AngleAxisd(o.yaw_rad, Eigen::Vector3d::UnitZ());
+      const Eigen::Isometry3d T_world_table_est =
+          t.truth.robot.T_world_base * T_odom_base.inverse() * t.robot.T_odom_table;
+      const double e =
+          (T_world_table_est.translation() - t.truth.table.T_world_table.translation()).head<2>().norm();
+      max_error_m = std::max(max_error_m, e);
+      sum_error_m += e;
+      ++samples;
+    }
+    double max_error_m = 0, sum_error_m = 0;
+    int samples = 0;
+  } approach;
+  run_trial(short_trial(8.0, 3), &approach);
+  ASSERT_GT(approach.samples, 50);
+  // Measured: mean 4.6 mm, max 1.7 cm (tracking noise 2-3 m away at 160x120, the same
+  // without latency); placed at delivery instead: mean 2.1 cm, max 21 cm.
+  EXPECT_LT(approach.sum_error_m / approach.samples, 0.008);
+  EXPECT_LT(approach.max_error_m, 0.03);
+}
+
 TEST(Trial, SameSeedSameTrial) {
   const TrialResult a = run_trial(short_trial(9.0, 5));
   const TrialResult b = run_trial(short_trial(9.0, 5));
