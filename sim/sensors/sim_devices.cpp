@@ -12,13 +12,19 @@ SampleClock::SampleClock(double rate_hz) : rate_hz_(rate_hz) {
     throw std::invalid_argument("SampleClock: rate_hz must be > 0, got " + std::to_string(rate_hz));
 }
 
-bool SampleClock::due(double now_s) {
+std::int64_t SampleClock::index_at(double now_s) const {
   // The epsilon absorbs now_s = steps * step_s landing a hair below k / rate.
-  const auto k = static_cast<std::int64_t>(std::floor(now_s * rate_hz_ + 1e-6));
+  return static_cast<std::int64_t>(std::floor(now_s * rate_hz_ + 1e-6));
+}
+
+bool SampleClock::due(double now_s) {
+  const std::int64_t k = index_at(now_s);
   if (k <= last_) return false;
   last_ = k;
   return true;
 }
+
+bool SampleClock::would_be_due(double now_s) const { return index_at(now_s) > last_; }
 
 SimRgbdCamera::SimRgbdCamera(const Scene& scene, const RgbdRendererParams& params, TimeSource now_s,
                              PoseSource T_world_camera, double rate_hz, double latency_s,
@@ -92,6 +98,15 @@ void SimRgbdCamera::capture(double now_s) {
   wake_.notify_all();
 }
 
+bool SimRgbdCamera::delivery_due(double now_s) const {
+  // The epsilon absorbs sim time summed from steps landing a hair below stamp + latency.
+  return in_flight_ && (now_s >= pending_.stamp_s + latency_s_ - 1e-6 || clock_.would_be_due(now_s));
+}
+
+void SimRgbdCamera::wait_for_due_frame(double now_s) {
+  if (latency_s_ > 0 && delivery_due(now_s)) wait_rendered();
+}
+
 DeviceStatus SimRgbdCamera::read(RgbdFrame& frame) {
   const double now = now_s_();
   auto deliver = [&] {
@@ -102,14 +117,11 @@ DeviceStatus SimRgbdCamera::read(RgbdFrame& frame) {
     ++frames_;
     return true;
   };
-  bool delivered = false;
-  // The epsilon absorbs sim time summed from steps landing a hair below stamp + latency.
-  if (in_flight_ && now >= pending_.stamp_s + latency_s_ - 1e-6) delivered = deliver();
+  // A frame still in flight when the next one is due (a latency near the period with
+  // read times off the frame grid) is delivered a little early, so that one scene and one
+  // frame in flight suffice.
+  bool delivered = delivery_due(now) && deliver();
   if (clock_.due(now)) {
-    // Still in flight when the next frame is due (a latency near the period with read
-    // times off the frame grid): delivered now, a little early, so that one scene and
-    // one frame in flight suffice.
-    if (in_flight_) delivered = deliver();
     capture(now);
     if (latency_s_ == 0) delivered = deliver();
   }

@@ -40,9 +40,13 @@ class SampleClock {
   explicit SampleClock(double rate_hz);  // throws unless rate_hz > 0
   // True (once) when a new sample is due at now_s; sample_index() then names it.
   bool due(double now_s);
+  // Whether due(now_s) would be true, without taking the sample.
+  bool would_be_due(double now_s) const;
   std::uint64_t sample_index() const { return static_cast<std::uint64_t>(last_); }
 
  private:
+  std::int64_t index_at(double now_s) const;
+
   double rate_hz_;
   std::int64_t last_ = -1;
 };
@@ -68,6 +72,9 @@ class SimRgbdCamera final : public RgbdCamera {
   // Ground truth of the last frame returned by read() (sim only).
   const Eigen::Isometry3d& last_T_world_camera() const { return last_T_world_camera_; }
   std::uint64_t frames_rendered() const { return frames_; }  // frames delivered by read()
+  // Blocks until a frame that read() at now_s would deliver has rendered, so that a
+  // caller timing its cycle (the tracker's cost) does not time the render it waited for.
+  void wait_for_due_frame(double now_s);
   double latency_s() const { return latency_s_; }
 
  private:
@@ -83,6 +90,7 @@ class SimRgbdCamera final : public RgbdCamera {
   void render(Capture& c);
   void render_loop();
   void wait_rendered();
+  bool delivery_due(double now_s) const;
 
   const Scene& scene_;
   RgbdRenderer renderer_;

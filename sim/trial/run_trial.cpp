@@ -166,6 +166,7 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
       const double t_s = world.now_s() - from_s - outage.start_s;
       camera.set_covered(from_s >= 0 && t_s >= 0 && t_s < outage.duration_s);
     }
+    camera.wait_for_due_frame(world.now_s());  // the render is not the tracker's cost
     const auto cycle_start = std::chrono::steady_clock::now();
     robot.cycle(devices, world.now_s());
     const CarryRobotSnapshot& snap = robot.snapshot();
