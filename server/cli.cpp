@@ -37,6 +37,13 @@ const OptionSpec<ServeOptions> kServeOptions[] = {
        o.data_dir = std::string(v);
        return std::nullopt;
      }},
+    {"--model", "FILE",
+     "table model file (default: DATA/table_model.bin; learned and saved at the first carry if missing)",
+     [](std::string_view v, ServeOptions& o) -> Error {
+       if (v.empty()) return "expected a file, got ''";
+       o.model_file = std::string(v);
+       return std::nullopt;
+     }},
     {"--web", "DIR", "root of the static dashboard files (default: the source tree's web/)",
      [](std::string_view v, ServeOptions& o) -> Error {
        if (v.empty()) return "expected a directory, got ''";
@@ -95,12 +102,30 @@ OptionError set_json(std::string_view, Options& o) {
   o.json = true;
   return std::nullopt;
 }
+template <class Options>
+OptionError set_data(std::string_view v, Options& o) {
+  if (v.empty()) return "expected a directory, got ''";
+  o.store.data_dir = std::string(v);
+  return std::nullopt;
+}
+template <class Options>
+OptionError set_model(std::string_view v, Options& o) {
+  if (v.empty()) return "expected a file, got ''";
+  o.store.model_file = std::string(v);
+  return std::nullopt;
+}
+constexpr std::string_view kDataHelp =
+    "directory of stored data; the table model is DIR/table_model.bin, learned and saved there at the first "
+    "start (default ./data)";
+constexpr std::string_view kModelHelp = "table model file instead of the data directory's (learned if missing)";
 
 const OptionSpec<RunOptions> kRunOptions[] = {
     {"--parcours", "NAME|FILE", "parcours to carry through (parcours1, parcours2 or a JSON file); required",
      set_parcours<RunOptions>},
     {"--seed", "N", "seed of the trial (default 1)", set_seed<RunOptions>},
     {"--json", "", "print the result as JSON", set_json<RunOptions>},
+    {"--data", "DIR", kDataHelp, set_data<RunOptions>},
+    {"--model", "FILE", kModelHelp, set_model<RunOptions>},
 };
 
 const OptionSpec<ExperimentOptions> kExperimentOptions[] = {
@@ -115,6 +140,8 @@ const OptionSpec<ExperimentOptions> kExperimentOptions[] = {
        return parse_integer<int>(v, 1, kMaxThreads, o.threads);
      }},
     {"--json", "", "print Table I and every trial's result as JSON", set_json<ExperimentOptions>},
+    {"--data", "DIR", kDataHelp, set_data<ExperimentOptions>},
+    {"--model", "FILE", kModelHelp, set_model<ExperimentOptions>},
 };
 
 const OptionSpec<RecordOptions> kRecordOptions[] = {
@@ -140,6 +167,18 @@ const OptionSpec<RecordOptions> kRecordOptions[] = {
      [](std::string_view v, RecordOptions& o) -> Error {
        return parse_positive_double(v, 3600.0, o.max_sim_time_s);
      }},
+    {"--data", "DIR", kDataHelp, set_data<RecordOptions>},
+    {"--model", "FILE", kModelHelp, set_model<RecordOptions>},
+};
+
+const OptionSpec<LearnModelOptions> kLearnModelOptions[] = {
+    {"--out", "FILE", "where to save the model (default: DIR/table_model.bin of --data)",
+     set_model<LearnModelOptions>},
+    {"--data", "DIR", "data directory whose table model to re-learn (default ./data)", set_data<LearnModelOptions>},
+    {"--views", "N", "training views (default 24)",
+     [](std::string_view v, LearnModelOptions& o) -> Error { return parse_integer<int>(v, 3, 64, o.views); }},
+    {"--json", "", "print the per-view marker pose errors and the model's size as JSON",
+     set_json<LearnModelOptions>},
 };
 
 ParsedCommandLine error(std::string message) {
@@ -170,6 +209,8 @@ constexpr std::string_view kExperimentSummary =
     "Run N carry trials in parallel and print Table I beside the paper's figures.";
 constexpr std::string_view kRecordSummary =
     "Record a carry trial's RGB-D frames with ground truth in the TUM RGB-D layout.";
+constexpr std::string_view kLearnModelSummary =
+    "Re-learn the table model from rendered views with the checkerboard marker and save it.";
 
 // Parses a trial subcommand and insists on its required options.
 template <class Options, std::size_t N>
@@ -203,6 +244,11 @@ const CommandSpec kCommands[] = {
     {"record", kRecordSummary,
      [](const std::vector<std::string>& args) {
        return parse_trial("record", kRecordSummary, kRecordOptions, args, true);
+     }},
+    {"learn-model", kLearnModelSummary,
+     [](const std::vector<std::string>& args) {
+       return lift(parse_options<LearnModelOptions>("learn-model", kLearnModelSummary, kLearnModelOptions,
+                                                    std::span<const std::string>(args).subspan(1)));
      }},
 };
 

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -20,6 +21,8 @@
 #include "server/http_server.hpp"
 #include "server/hub.hpp"
 #include "server/router.hpp"
+#include "server/trial_commands.hpp"
+#include "sim/trial/table_model.hpp"
 
 namespace cocarry::cli {
 namespace {
@@ -82,6 +85,19 @@ int run_serve(const ServeOptions& options) {
     return 2;
   }
   setup_logging();
+  // The table model: loaded now when stored (a bad file stops the start), otherwise
+  // learned and saved at the first carry, so that a fresh server starts at once.
+  ModelStoreOptions store;
+  store.data_dir = params.data_dir;
+  if (options.model_file) store.model_file = *options.model_file;
+  const std::string model_path = store.path();
+  std::error_code model_ec;
+  if (std::filesystem::exists(model_path, model_ec)) {
+    if (!use_stored_table_model(store)) return 2;
+  } else {
+    sim::set_table_model_file(model_path);
+    spdlog::info("table model: none stored at \"{}\"; learned and saved there at the first carry", model_path);
+  }
 
   // Block the signals in every thread; the main thread takes them with sigwait.
   sigset_t signals;

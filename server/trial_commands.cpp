@@ -2,7 +2,11 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <mutex>
 #include <nlohmann/json.hpp>
 
@@ -10,6 +14,7 @@
 #include "sim/sensors/world_scene.hpp"
 #include "sim/trial/experiment.hpp"
 #include "sim/trial/run_trial.hpp"
+#include "sim/trial/table_model.hpp"
 #include "sim/trial/trial_json.hpp"
 #include "sim/world/parcours.hpp"
 
@@ -51,9 +56,90 @@ void print_result(const sim::TrialResult& r) {
 
 }  // namespace
 
+bool use_stored_table_model(const ModelStoreOptions& store) {
+  const std::string path = store.path();
+  try {
+    sim::set_table_model_file(path);
+    sim::default_table_object_model();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cocarry: table model: %s\n", e.what());
+    return false;
+  }
+  const sim::TableModelSource s = sim::default_table_model_source();
+  if (s.loaded)
+    std::fprintf(stderr, "table model: loaded %s (%.2f s)\n", path.c_str(), s.seconds);
+  else if (s.saved)
+    std::fprintf(stderr, "table model: none stored, learned in %.1f s and saved to %s\n", s.seconds, path.c_str());
+  else
+    std::fprintf(stderr, "table model: none stored, learned in %.1f s; not saved: %s\n", s.seconds,
+                 s.save_error.c_str());
+  return true;
+}
+
+int run_learn_model_command(const LearnModelOptions& options) {
+  namespace fs = std::filesystem;
+  const std::string path = options.store.path();
+  sim::TableModelLearningParams params;
+  params.views = options.views;
+  const auto start = std::chrono::steady_clock::now();
+  sim::TableModelLearning learned;
+  try {
+    learned = sim::learn_table_model(params);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cocarry: learn-model: %s\n", e.what());
+    return 1;
+  }
+  const double learn_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  try {
+    sim::save_table_model(learned.model, path);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cocarry: learn-model: %s\n", e.what());
+    return 2;
+  }
+  int found = 0;
+  double max_position = 0, max_angle = 0, max_table = 0;
+  nlohmann::json views = nlohmann::json::array();
+  for (const sim::TrainingViewReport& v : learned.views) {
+    views.push_back({{"board_found", v.board_found},
+                     {"camera_position_error_m", v.position_error_m},
+                     {"camera_angle_error_deg", v.angle_error_rad * 180.0 / M_PI},
+                     {"table_error_m", v.table_error_m},
+                     {"object_points", v.object_points},
+                     {"features", v.features}});
+    if (!v.board_found) continue;
+    ++found;
+    max_position = std::max(max_position, v.position_error_m);
+    max_angle = std::max(max_angle, v.angle_error_rad * 180.0 / M_PI);
+    max_table = std::max(max_table, v.table_error_m);
+  }
+  const ObjectModel& m = learned.model;
+  std::error_code ec;
+  const auto bytes = fs::file_size(path, ec);
+  if (options.json) {
+    const nlohmann::json out = {{"file", path},
+                                {"bytes", ec ? 0 : bytes},
+                                {"learn_s", learn_s},
+                                {"views", views},
+                                {"points", m.points.size()},
+                                {"valid_surfels", m.map.num_valid_surfels()},
+                                {"features", m.features.size()}};
+    std::printf("%s\n", out.dump(2).c_str());
+  } else {
+    std::printf("table model saved to %s (%.1f MB), learned in %.1f s\n", path.c_str(),
+                ec ? 0.0 : static_cast<double>(bytes) / 1e6, learn_s);
+    std::printf("  marker found in %d of %zu views; camera pose error vs ground truth: max %.1f mm, %.2f deg; "
+                "table corners moved max %.1f mm\n",
+                found, learned.views.size(), 1e3 * max_position, max_angle, 1e3 * max_table);
+    std::printf("  %zu points, %d valid surfels, %zu SIFT features\n", m.points.size(), m.map.num_valid_surfels(),
+                m.features.size());
+  }
+  return 0;
+}
+
 int run_trial_command(const RunOptions& options) {
   sim::TrialConfig config;
   if (!load(options.parcours, config.parcours)) return 2;
+  if (!use_stored_table_model(options.store)) return 2;
   config.seed = options.seed;
   config.render_threads = 2;
   const sim::TrialResult result = sim::run_trial(config);
@@ -67,6 +153,7 @@ int run_trial_command(const RunOptions& options) {
 int run_experiment_command(const ExperimentOptions& options) {
   sim::ExperimentSpec spec;
   if (!load(options.parcours, spec.trial.parcours)) return 2;
+  if (!use_stored_table_model(options.store)) return 2;
   spec.trial.seed = options.seed;
   spec.trials = options.trials;
   spec.threads = options.threads;
@@ -114,6 +201,7 @@ class Recorder final : public sim::TrialObserver {
 int run_record_command(const RecordOptions& options) {
   sim::TrialConfig config;
   if (!load(options.parcours, config.parcours)) return 2;
+  if (!use_stored_table_model(options.store)) return 2;
   config.seed = options.seed;
   config.camera_width = options.width;
   config.camera_height = options.height;

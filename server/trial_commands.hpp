@@ -1,20 +1,30 @@
 #pragma once
-// The headless subcommands: `cocarry run` (one trial), `cocarry experiment` (Table I)
-// and `cocarry record` (an RGB-D sequence in the TUM layout). Each returns the process
-// exit code: 0 on success, 1 when the trial or experiment failed, 2 for bad input.
+// The headless subcommands: `cocarry run` (one trial), `cocarry experiment` (Table I),
+// `cocarry record` (an RGB-D sequence in the TUM layout) and `cocarry learn-model` (the
+// table model). Each returns the process exit code: 0 on success, 1 when the trial or
+// experiment failed, 2 for bad input.
 
 #include <cstdint>
 #include <string>
 
 namespace cocarry::cli {
 
+// Where the table model is stored: model_file, or data_dir/table_model.bin.
+struct ModelStoreOptions {
+  std::string data_dir = "data";
+  std::string model_file;  // empty: in data_dir
+  std::string path() const { return model_file.empty() ? data_dir + "/table_model.bin" : model_file; }
+};
+
 struct RunOptions {
+  ModelStoreOptions store;
   std::string parcours;  // built-in name or a JSON file
   std::uint64_t seed = 1;
   bool json = false;
 };
 
 struct ExperimentOptions {
+  ModelStoreOptions store;
   std::string parcours;
   int trials = 10;
   std::uint64_t seed = 1;
@@ -23,6 +33,7 @@ struct ExperimentOptions {
 };
 
 struct RecordOptions {
+  ModelStoreOptions store;
   std::string parcours;
   std::string out_dir;
   std::uint64_t seed = 1;
@@ -30,8 +41,20 @@ struct RecordOptions {
   double max_sim_time_s = 60.0;  // record at most this much of the trial
 };
 
+struct LearnModelOptions {
+  ModelStoreOptions store;  // --out sets store.model_file
+  int views = 24;
+  bool json = false;
+};
+
+// Makes the stored table model the process's default model (sim/trial/table_model.hpp):
+// loads it, or learns and saves it when the file does not exist. Prints what it did on
+// stderr; on an unreadable or invalid file prints one line naming it and returns false.
+bool use_stored_table_model(const ModelStoreOptions& store);
+
 int run_trial_command(const RunOptions& options);
 int run_experiment_command(const ExperimentOptions& options);
 int run_record_command(const RecordOptions& options);
+int run_learn_model_command(const LearnModelOptions& options);
 
 }  // namespace cocarry::cli

@@ -1,5 +1,6 @@
 #include "core/perception/model_learning.hpp"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -11,6 +12,53 @@
 #include "core/perception/global_registration.hpp"
 
 namespace cocarry {
+
+namespace {
+
+// Mean grey level of a 3x3 patch around the projection of a board point; -1 when it
+// falls outside the image or behind the camera.
+double board_grey(const cv::Mat& grey, const CameraIntrinsics& K, const Eigen::Isometry3d& T_camera_board,
+                  const Eigen::Vector3d& p_board) {
+  const Eigen::Vector3d p = T_camera_board * p_board;
+  if (p.z() <= 0) return -1;
+  const int u = static_cast<int>(std::lround(K.fx * p.x() / p.z() + K.cx));
+  const int v = static_cast<int>(std::lround(K.fy * p.y() / p.z() + K.cy));
+  if (u < 1 || v < 1 || u >= K.width - 1 || v >= K.height - 1) return -1;
+  double sum = 0;
+  for (int dv = -1; dv <= 1; ++dv)
+    for (int du = -1; du <= 1; ++du) sum += grey.at<std::uint8_t>(v + dv, u + du);
+  return sum / 9.0;
+}
+
+// OpenCV may start the corner grid at any of its four corners. Of the four frames, the
+// two with z toward the camera differ by a half turn about z; with an odd by even count
+// of inner corners (an even by odd count of squares) the corner squares at the two
+// ends of a grid diagonal differ in colour, which picks one.
+bool canonicalise_board_frame(const cv::Mat& grey, const CameraIntrinsics& K, const CheckerboardParams& board,
+                              Eigen::Isometry3d& T_camera_board) {
+  const double s = board.square_m;
+  const double lx = (board.inner_corners_x - 1) * s, ly = (board.inner_corners_y - 1) * s;
+  if (T_camera_board.inverse().translation().z() < 0) {
+    // Mirror the grid's y: origin at the other end of the first column, z flipped.
+    Eigen::Isometry3d T_old_new = Eigen::Isometry3d::Identity();
+    T_old_new.translation() = Eigen::Vector3d(0, ly, 0);
+    T_old_new.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+    T_camera_board = T_camera_board * T_old_new;
+  }
+  if ((board.inner_corners_x + board.inner_corners_y) % 2 == 0) return true;  // symmetric: cannot tell
+  const double at_origin = board_grey(grey, K, T_camera_board, Eigen::Vector3d(-0.5 * s, -0.5 * s, 0));
+  const double at_far = board_grey(grey, K, T_camera_board, Eigen::Vector3d(lx + 0.5 * s, ly + 0.5 * s, 0));
+  if (at_origin < 0 || at_far < 0) return false;
+  if (at_origin > at_far) {
+    Eigen::Isometry3d T_old_new = Eigen::Isometry3d::Identity();
+    T_old_new.translation() = Eigen::Vector3d(lx, ly, 0);
+    T_old_new.linear() = Eigen::Vector3d(-1, -1, 1).asDiagonal();
+    T_camera_board = T_camera_board * T_old_new;
+  }
+  return true;
+}
+
+}  // namespace
 
 bool detect_checkerboard(const RgbdFrame& frame, const CheckerboardParams& board,
                          Eigen::Isometry3d& T_camera_board) {
@@ -42,7 +90,7 @@ bool detect_checkerboard(const RgbdFrame& frame, const CheckerboardParams& board
   T_camera_board = Eigen::Isometry3d::Identity();
   T_camera_board.linear() = Re;
   T_camera_board.translation() = Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
-  return true;
+  return canonicalise_board_frame(grey, K, board, T_camera_board);
 }
 
 ModelLearner::ModelLearner(const ModelLearningParams& params) : params_(params), model_(params.map) {
@@ -83,6 +131,14 @@ LearnedView ModelLearner::add_view(const RgbdFrame& frame) {
 }
 
 LearnedView ModelLearner::add_view(const RgbdFrame& frame, const Eigen::Isometry3d& T_camera_board) {
+  return add(frame, T_camera_board, true);
+}
+
+LearnedView ModelLearner::add_features(const RgbdFrame& frame, const Eigen::Isometry3d& T_camera_board) {
+  return add(frame, T_camera_board, false);
+}
+
+LearnedView ModelLearner::add(const RgbdFrame& frame, const Eigen::Isometry3d& T_camera_board, bool fuse) {
   LearnedView view;
   view.board_found = true;
   view.T_camera_board = T_camera_board;
@@ -104,13 +160,14 @@ LearnedView ModelLearner::add_view(const RgbdFrame& frame, const Eigen::Isometry
       const double h = side * p_b.z();
       if (h < params_.min_height_m || h > params_.max_height_m || !inside_hull(p_b.head<2>())) continue;
       mask_[i] = 255;
+      ++view.object_points;
+      if (!fuse) continue;
       ModelPoint mp;
       mp.position_m = (T_object_camera * p_c).cast<float>();
       mp.rgb[0] = frame.rgb[3 * i], mp.rgb[1] = frame.rgb[3 * i + 1], mp.rgb[2] = frame.rgb[3 * i + 2];
       mp.sensor_m = sensor.cast<float>();
       mp.level = map.finest_level_for_depth(z);
       model_.points.push_back(mp);
-      ++view.object_points;
     }
   }
   const FrameFeatures f = extract_features(frame, params_.max_features_per_view, mask_.data());

@@ -22,8 +22,12 @@ struct CheckerboardParams {
   double square_m = 0.0365;
 };
 
-// Board frame: origin at the first inner corner OpenCV reports, x along the rows of
-// corners, y along the columns, z = x cross y. Returns false when the board is not found.
+// Board frame: x along the rows of inner_corners_x corners, y along the columns, z
+// toward the camera (out of the printed side), origin at the inner corner whose
+// diagonal neighbour outside the grid is a dark corner square (with 5 x 4 inner corners
+// the two corner squares of a grid diagonal differ in colour, which fixes the frame
+// whichever corner OpenCV starts at). Returns false when the board is not found or the
+// corner squares that fix the frame are outside the image.
 bool detect_checkerboard(const RgbdFrame& frame, const CheckerboardParams& board,
                          Eigen::Isometry3d& T_camera_board);
 
@@ -50,7 +54,7 @@ struct ModelLearningParams {
 struct LearnedView {
   bool board_found = false;
   Eigen::Isometry3d T_camera_board = Eigen::Isometry3d::Identity();
-  int object_points = 0;
+  int object_points = 0;  // segmented pixels (fused into the map, except by add_features)
   int features = 0;
 };
 
@@ -64,6 +68,11 @@ class ModelLearner {
   LearnedView add_view(const RgbdFrame& frame);
   // Same with a camera pose known otherwise (e.g. tests, or a calibrated rig).
   LearnedView add_view(const RgbdFrame& frame, const Eigen::Isometry3d& T_camera_board);
+  // Only the SIFT features of the segmented object, no points fused: e.g. the same view
+  // at a lower resolution, whose board is too small to detect, with the camera pose of
+  // its full-resolution frame. SIFT's scale space starts at the image's resolution, so
+  // a model for matching 160x120 frames needs features from 160x120 views.
+  LearnedView add_features(const RgbdFrame& frame, const Eigen::Isometry3d& T_camera_board);
 
   // Finalises and returns the model (the learner may continue to add views afterwards).
   const ObjectModel& finish();
@@ -71,6 +80,7 @@ class ModelLearner {
 
  private:
   bool inside_hull(const Eigen::Vector2d& p) const;
+  LearnedView add(const RgbdFrame& frame, const Eigen::Isometry3d& T_camera_board, bool fuse);
 
   ModelLearningParams params_;
   std::vector<Eigen::Vector2d> hull_;  // counter-clockwise

@@ -1,19 +1,22 @@
-// The default table model: learned the way the paper trains it (section V.B.2), from
-// several RGB-D views of the table standing on the floor, segmented by a box in the
-// table's reference frame and fused into one surfel map in that frame, with the SIFT
-// features of the segmented views for global registration.
-//
-// The training views' camera poses come from the renderer here, which is what the
-// checkerboard marker gives the real procedure; the views themselves carry the
-// sensor's full error model.
+// The default table model: learned from rendered views of the training room with the
+// marker beside the table (see table_model.hpp), stored in a file, cached per process.
 
+#include "sim/trial/table_model.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <numbers>
-#include <vector>
+#include <stdexcept>
+#include <system_error>
 
-#include "core/perception/global_registration.hpp"
+#include "core/perception/model_learning.hpp"
+#include "core/perception/surfel_tracker.hpp"
 #include "hw/robot/urdf_loader.hpp"
 #include "sim/sensors/demo_world.hpp"
 #include "sim/sensors/rgbd_renderer.hpp"
@@ -35,51 +38,71 @@ Parcours training_room() {
   return p;
 }
 
-// SIFT features of a view on the table (inside the segmentation box), in the table frame.
-void add_features(const RgbdFrame& frame, const Eigen::Isometry3d& T_table_camera,
-                  const Eigen::Vector3d& box_min, const Eigen::Vector3d& box_max,
-                  std::vector<ModelFeature>& out) {
-  const CameraIntrinsics& K = frame.intrinsics;
-  std::vector<std::uint8_t> mask(static_cast<std::size_t>(K.width) * K.height, 0);
-  for (int v = 0; v < K.height; ++v)
-    for (int u = 0; u < K.width; ++u) {
-      const float z = frame.depth_m[v * K.width + u];
-      if (!(z > 0)) continue;
-      const Eigen::Vector3d p =
-          T_table_camera * Eigen::Vector3d((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z);
-      if ((p.array() >= box_min.array()).all() && (p.array() <= box_max.array()).all())
-        mask[v * K.width + u] = 255;
-    }
-  const FrameFeatures f = extract_features(frame, 500, mask.data());
-  for (std::size_t i = 0; i < f.points_m.size(); ++i) {
-    ModelFeature feature;
-    feature.position_m = (T_table_camera * f.points_m[i]).cast<float>();
-    feature.descriptor.assign(
-        f.descriptors.begin() + static_cast<std::ptrdiff_t>(i * f.descriptor_size),
-        f.descriptors.begin() + static_cast<std::ptrdiff_t>((i + 1) * f.descriptor_size));
-    out.push_back(std::move(feature));
-  }
+Eigen::Isometry3d planar(const Eigen::Vector2d& xy, double yaw_rad) {
+  return Eigen::Translation3d(xy.x(), xy.y(), 0) * Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ());
 }
 
-ObjectModel learn_table_model() {
+double rotation_angle(const Eigen::Matrix3d& R) { return Eigen::AngleAxisd(R).angle(); }
+
+void check(const TableModelLearningParams& p) {
+  auto bad = [](const std::string& what) { throw std::invalid_argument("table model learning: " + what); };
+  if (p.views < 1 || p.views > 64) bad("views must be in [1, 64], got " + std::to_string(p.views));
+  if (p.features_per_view < 1) bad("features_per_view must be >= 1");
+  if (p.distances_m.empty() || p.heights_m.empty()) bad("distances_m and heights_m must not be empty");
+  for (double d : p.distances_m)
+    if (!(d > 0.8 && d < 4.0)) bad("distances_m must be in (0.8, 4) m, got " + std::to_string(d));
+  for (double h : p.heights_m)
+    if (!(h > 0.8 && h < 2.5)) bad("heights_m must be in (0.8, 2.5) m, got " + std::to_string(h));
+  if (!(p.marker_square_m > 0.005 && p.marker_square_m < 0.5))
+    bad("marker_square_m must be in (0.005, 0.5) m, got " + std::to_string(p.marker_square_m));
+}
+
+}  // namespace
+
+TableModelLearning learn_table_model(const TableModelLearningParams& params) {
+  check(params);
   const Parcours room = training_room();
   const hw::RobotDescription robot = hw::load_default_robot();
   World world(room, robot, WorldParams{});
   WorldGroundTruth truth = world.ground_truth();
-  // Only the table and the floor: the robot and the human are elsewhere in training.
+  // Only the table, the marker and the floor: the robot and the human are elsewhere.
   truth.robot.links.clear();
   truth.human.parts.clear();
-  WorldScene scene(truth);
+  const TableGroundTruth& t = truth.table;
+  // The table frame sits on the top's upper face; the marker lies on the floor below.
+  const Eigen::Isometry3d T_world_table = t.T_world_table;
+  const Eigen::Isometry3d T_table_floor = Eigen::Isometry3d(Eigen::Translation3d(0, 0, -t.height_m));
+  const Eigen::Isometry3d T_world_marker =
+      T_world_table * T_table_floor * planar(params.marker_origin_table_m, params.marker_yaw_rad);
+  WorldSceneParams scene_params;
+  scene_params.T_world_marker = T_world_marker;
+  scene_params.marker.square_m = static_cast<float>(params.marker_square_m);
+  WorldScene scene(truth, scene_params);
+
+  // The training setup, known like the hull the paper's user draws: the table's
+  // footprint (3 cm margin) in the board frame, the height range from just above the
+  // floor to just above the top, and the table frame in the board frame.
+  ModelLearningParams learning;
+  learning.board.square_m = params.marker_square_m;
+  learning.map = SurfelTrackerParams{}.scene_map;  // the tracker needs the model's resolutions
+  learning.max_features_per_view = params.features_per_view;
+  const Eigen::Isometry3d T_board_table = T_world_marker.inverse() * T_world_table;
+  learning.T_board_object = T_board_table;
+  const double hx = 0.5 * t.length_m + 0.03, hy = 0.5 * t.width_m + 0.03;
+  for (const Eigen::Vector2d& c : {Eigen::Vector2d(-hx, -hy), Eigen::Vector2d(hx, -hy), Eigen::Vector2d(hx, hy),
+                                   Eigen::Vector2d(-hx, hy)})
+    learning.hull_board_m.push_back((T_board_table * Eigen::Vector3d(c.x(), c.y(), 0)).head<2>());
+  learning.min_height_m = 0.02;
+  learning.max_height_m = t.height_m + 0.03;
+  ModelLearner learner(learning);
 
   RgbdRendererParams render;
   render.kinect.width = 640;
   render.kinect.height = 480;
   render.threads = 1;
-  render.seed = 7;
+  render.seed = params.seed;
   RgbdRenderer renderer(render);
-  // Features also from the views at the robot's camera resolutions: SIFT's scale space
-  // starts at the image's own resolution, so a 160x120 frame has no keypoints as fine as
-  // a 640x480 view's.
+  // The same views at the robot's camera resolutions, for features only.
   std::vector<std::unique_ptr<RgbdRenderer>> feature_renderers;
   for (int width : {320, 160}) {
     RgbdRendererParams r = render;
@@ -88,47 +111,157 @@ ObjectModel learn_table_model() {
     feature_renderers.push_back(std::make_unique<RgbdRenderer>(r));
   }
 
-  ObjectModel model(SurfelTrackerParams{}.scene_map);
-  const Eigen::Isometry3d T_world_table = truth.table.T_world_table;
-  const TableGroundTruth& t = truth.table;
-  SurfelInsertOptions segment;
-  segment.crop = true;
-  segment.T_box_map = Eigen::Isometry3d::Identity();  // the map frame is the table frame
-  segment.box_min_m = Eigen::Vector3d(-0.5 * t.length_m - 0.03, -0.5 * t.width_m - 0.03, -t.height_m + 0.02);
-  segment.box_max_m = Eigen::Vector3d(0.5 * t.length_m + 0.03, 0.5 * t.width_m + 0.03, 0.03);
+  TableModelLearning out;
   RgbdFrame frame, small;
-  int index = 0;
-  // Views around the table at the heights and distances the robot's head sees it from.
-  for (double height_m : {1.2, 1.6}) {
-    for (int k = 0; k < 8; ++k) {
-      const double angle = std::numbers::pi * (0.5 + k / 4.0);
-      const double distance_m = 1.6 + 0.3 * (k % 2);
-      const Eigen::Vector3d eye =
-          T_world_table *
-          Eigen::Vector3d(distance_m * std::cos(angle), distance_m * std::sin(angle), height_m - t.height_m);
-      const Eigen::Isometry3d T_world_camera = look_at(eye, T_world_table * Eigen::Vector3d(0, 0, -0.2));
-      const Eigen::Isometry3d T_table_camera = T_world_table.inverse() * T_world_camera;
-      renderer.render(scene.scene(), T_world_camera, 0.0, index, frame);
-      model.map.add_frame(frame, T_table_camera, segment);
-      add_features(frame, T_table_camera, segment.box_min_m, segment.box_max_m, model.features);
-      for (const auto& r : feature_renderers) {
-        r->render(scene.scene(), T_world_camera, 0.0, index, small);
-        add_features(small, T_table_camera, segment.box_min_m, segment.box_max_m, model.features);
+  int found = 0;
+  for (int k = 0; k < params.views; ++k) {
+    // Views on an arc around the marker's end of the table, alternating in height and
+    // distance as the robot's head sees the table.
+    const double f = params.views > 1 ? static_cast<double>(k) / (params.views - 1) : 0.5;
+    const double angle = params.arc_from_rad + f * (params.arc_to_rad - params.arc_from_rad);
+    const std::size_t nd = params.distances_m.size(), nh = params.heights_m.size();
+    const double distance_m = params.distances_m[static_cast<std::size_t>(k) % nd];
+    const double height_m = params.heights_m[(static_cast<std::size_t>(k) / nd) % nh];
+    const Eigen::Vector3d eye =
+        T_world_table * Eigen::Vector3d(distance_m * std::cos(angle), distance_m * std::sin(angle),
+                                        height_m - t.height_m);
+    const Eigen::Vector3d target = T_world_table * params.view_target_table_m;
+    const Eigen::Isometry3d T_world_camera = look_at(eye, target);
+    renderer.render(scene.scene(), T_world_camera, 0.0, static_cast<std::uint64_t>(k), frame);
+    TrainingViewReport report;
+    const LearnedView view = learner.add_view(frame);
+    report.board_found = view.board_found;
+    if (view.board_found) {
+      ++found;
+      const Eigen::Isometry3d T_camera_board_true = T_world_camera.inverse() * T_world_marker;
+      const Eigen::Isometry3d E = T_camera_board_true.inverse() * view.T_camera_board;
+      report.position_error_m =
+          (view.T_camera_board.inverse().translation() - T_camera_board_true.inverse().translation()).norm();
+      report.angle_error_rad = rotation_angle(E.linear());
+      const Eigen::Isometry3d T_true_est_table = (T_camera_board_true * T_board_table).inverse() *
+                                                 view.T_camera_board * T_board_table;
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d corner((c & 1 ? 0.5 : -0.5) * t.length_m, (c & 2 ? 0.5 : -0.5) * t.width_m,
+                                     c & 4 ? 0.0 : -t.height_m);
+        report.table_error_m = std::max(report.table_error_m, (T_true_est_table * corner - corner).norm());
       }
-      ++index;
+      report.object_points = view.object_points;
+      report.features = view.features;
+      for (const auto& r : feature_renderers) {
+        r->render(scene.scene(), T_world_camera, 0.0, static_cast<std::uint64_t>(k), small);
+        report.features += learner.add_features(small, view.T_camera_board).features;
+      }
+    }
+    out.views.push_back(report);
+  }
+  if (found < 3)
+    throw std::runtime_error("table model learning: the marker was found in only " + std::to_string(found) +
+                             " of " + std::to_string(params.views) + " views");
+  out.model = learner.finish();
+  return out;
+}
+
+void save_table_model(const ObjectModel& model, const std::string& path) {
+  namespace fs = std::filesystem;
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  try {
+    const fs::path dir = fs::path(path).parent_path();
+    if (!dir.empty()) fs::create_directories(dir);
+    save_object_model(model, tmp);
+    fs::rename(tmp, path);
+  } catch (const fs::filesystem_error& e) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw std::runtime_error("cannot save table model " + path + ": " + e.code().message());
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+}
+
+ObjectModel load_or_learn_table_model(const std::string& path, TableModelSource* source) {
+  namespace fs = std::filesystem;
+  const auto start = std::chrono::steady_clock::now();
+  TableModelSource s;
+  s.file = path;
+  ObjectModel model;
+  std::error_code ec;
+  if (fs::exists(path, ec)) {
+    model = load_object_model(path);
+    s.loaded = true;
+  } else {
+    model = learn_table_model().model;
+    try {
+      save_table_model(model, path);
+      s.saved = true;
+    } catch (const std::exception& e) {
+      s.save_error = e.what();
     }
   }
-  model.map.finalize();
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (source) *source = s;
   return model;
+}
+
+namespace {
+
+struct DefaultModel {
+  std::mutex mutex;
+  bool used = false;
+  std::optional<std::string> file;
+  std::once_flag once;
+  std::unique_ptr<ObjectModel> model;
+  TableModelSource source;
+};
+
+DefaultModel& default_model() {
+  static DefaultModel d;
+  return d;
 }
 
 }  // namespace
 
+void set_table_model_file(const std::string& path) {
+  DefaultModel& d = default_model();
+  std::lock_guard lock(d.mutex);
+  if (d.used) throw std::logic_error("set_table_model_file: the default table model is already in use");
+  d.file = path;
+}
+
+std::optional<std::string> table_model_file() {
+  DefaultModel& d = default_model();
+  std::lock_guard lock(d.mutex);
+  return d.file;
+}
+
+TableModelSource default_table_model_source() {
+  DefaultModel& d = default_model();
+  std::lock_guard lock(d.mutex);
+  return d.source;
+}
+
 const ObjectModel& default_table_object_model() {
-  static std::once_flag once;
-  static std::unique_ptr<ObjectModel> model;
-  std::call_once(once, [] { model = std::make_unique<ObjectModel>(learn_table_model()); });
-  return *model;
+  DefaultModel& d = default_model();
+  std::call_once(d.once, [&d] {
+    std::optional<std::string> file;
+    {
+      std::lock_guard lock(d.mutex);
+      d.used = true;
+      file = d.file;
+    }
+    TableModelSource source;
+    if (file) {
+      d.model = std::make_unique<ObjectModel>(load_or_learn_table_model(*file, &source));
+    } else {
+      const auto start = std::chrono::steady_clock::now();
+      d.model = std::make_unique<ObjectModel>(learn_table_model().model);
+      source.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+    std::lock_guard lock(d.mutex);
+    d.source = source;
+  });
+  return *d.model;
 }
 
 const SurfelMap& default_table_model() { return default_table_object_model().map; }

@@ -2,3 +2,4 @@ cocarry_test(test_trial_result test_trial_result.cpp LIBS cocarry_sim_trial LABE
 cocarry_test(test_run_trial test_run_trial.cpp LIBS cocarry_sim_runner LABELS slow)
 # Recovery paths staged in the world, whole trials (minutes of sim each).
 cocarry_test(test_recovery test_recovery.cpp LIBS cocarry_sim_runner LABELS slow)
+cocarry_test(test_table_model test_table_model.cpp LIBS cocarry_sim_runner LABELS unit)
