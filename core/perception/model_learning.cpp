@@ -1,5 +1,6 @@
 #include "core/perception/model_learning.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -8,6 +9,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/imgproc.hpp>
+#include <Eigen/Eigenvalues>
 
 #include "core/perception/global_registration.hpp"
 
@@ -58,6 +60,70 @@ bool canonicalise_board_frame(const cv::Mat& grey, const CameraIntrinsics& K, co
   return true;
 }
 
+// From a few metres the corners fix the board's position in the image well but its tilt
+// poorly (a fraction of a pixel of corner error tilts it by tenths of a degree). The
+// depth image measures the plane directly, averaged over thousands of pixels: fit it to
+// the points on the board, intersect the corners' rays with it and fit the board's grid
+// to these 3D corners. Keeps the pose when too few points have depth.
+void refine_with_depth(const RgbdFrame& frame, const CheckerboardParams& board,
+                       const std::vector<cv::Point2f>& corners, Eigen::Isometry3d& T_camera_board) {
+  const CameraIntrinsics& K = frame.intrinsics;
+  if (static_cast<int>(frame.depth_m.size()) < K.width * K.height) return;
+  const double s = board.square_m;
+  const double x0 = -0.5 * s, x1 = (board.inner_corners_x - 0.5) * s;
+  const double y0 = -0.5 * s, y1 = (board.inner_corners_y - 0.5) * s;
+  float umin = 1e9f, umax = -1e9f, vmin = 1e9f, vmax = -1e9f;
+  for (const cv::Point2f& c : corners) {
+    umin = std::min(umin, c.x), umax = std::max(umax, c.x);
+    vmin = std::min(vmin, c.y), vmax = std::max(vmax, c.y);
+  }
+  const float margin = 0.5f * (umax - umin) / static_cast<float>(board.inner_corners_x - 1) + 2.0f;
+  const int u0 = std::max(0, static_cast<int>(umin - margin)), u1 = std::min(K.width - 1, static_cast<int>(umax + margin));
+  const int v0 = std::max(0, static_cast<int>(vmin - margin)), v1 = std::min(K.height - 1, static_cast<int>(vmax + margin));
+  const Eigen::Isometry3d T_board_camera = T_camera_board.inverse();
+  std::vector<Eigen::Vector3d> points;
+  for (int v = v0; v <= v1; ++v)
+    for (int u = u0; u <= u1; ++u) {
+      const float z = frame.depth_m[v * K.width + u];
+      if (!(z > 0)) continue;
+      const Eigen::Vector3d p((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z);
+      const Eigen::Vector3d b = T_board_camera * p;
+      if (b.x() >= x0 && b.x() <= x1 && b.y() >= y0 && b.y() <= y1 && std::abs(b.z()) < 0.03) points.push_back(p);
+    }
+  if (points.size() < 200) return;
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero(), centroid = Eigen::Vector3d::Zero();
+  // Least squares plane, then once more without the points beyond 3 sigma.
+  for (int pass = 0; pass < 2; ++pass) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (const auto& p : points) c += p;
+    c /= static_cast<double>(points.size());
+    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+    for (const auto& p : points) C += (p - c) * (p - c).transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(C);
+    normal = eig.eigenvectors().col(0);
+    centroid = c;
+    const double sigma = std::sqrt(eig.eigenvalues()(0) / static_cast<double>(points.size()));
+    std::erase_if(points, [&](const Eigen::Vector3d& p) { return std::abs((p - c).dot(normal)) > 3 * sigma; });
+    if (points.size() < 200) return;
+  }
+  std::vector<Eigen::Vector3d> grid, on_plane;
+  for (int y = 0; y < board.inner_corners_y; ++y)
+    for (int x = 0; x < board.inner_corners_x; ++x) {
+      const cv::Point2f& c = corners[static_cast<std::size_t>(y * board.inner_corners_x + x)];
+      const Eigen::Vector3d ray((c.x - K.cx) / K.fx, (c.y - K.cy) / K.fy, 1.0);
+      const double den = normal.dot(ray);
+      if (std::abs(den) < 1e-6) return;
+      grid.emplace_back(x * s, y * s, 0.0);
+      on_plane.push_back(ray * (normal.dot(centroid) / den));
+    }
+  const Eigen::Isometry3d refined =
+      weighted_rigid_transform(grid, on_plane, std::vector<double>(grid.size(), 1.0));
+  // The fit keeps the grid's handedness; a plane far from the corners' (a wrong match) is
+  // not taken.
+  if (std::abs(refined.linear().col(2).dot(T_camera_board.linear().col(2))) < std::cos(5.0 * M_PI / 180.0)) return;
+  T_camera_board = refined;
+}
+
 }  // namespace
 
 bool detect_checkerboard(const RgbdFrame& frame, const CheckerboardParams& board,
@@ -90,6 +156,7 @@ bool detect_checkerboard(const RgbdFrame& frame, const CheckerboardParams& board
   T_camera_board = Eigen::Isometry3d::Identity();
   T_camera_board.linear() = Re;
   T_camera_board.translation() = Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+  if (board.refine_with_depth) refine_with_depth(frame, board, corners, T_camera_board);
   return canonicalise_board_frame(grey, K, board, T_camera_board);
 }
 

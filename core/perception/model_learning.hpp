@@ -20,6 +20,8 @@ struct CheckerboardParams {
   int inner_corners_x = 5;  // along the board's x axis
   int inner_corners_y = 4;
   double square_m = 0.0365;
+  // Refine the board's plane with the depth image (see detect_checkerboard).
+  bool refine_with_depth = true;
 };
 
 // Board frame: x along the rows of inner_corners_x corners, y along the columns, z
@@ -27,7 +29,9 @@ struct CheckerboardParams {
 // diagonal neighbour outside the grid is a dark corner square (with 5 x 4 inner corners
 // the two corner squares of a grid diagonal differ in colour, which fixes the frame
 // whichever corner OpenCV starts at). Returns false when the board is not found or the
-// corner squares that fix the frame are outside the image.
+// corner squares that fix the frame are outside the image. The pose is solvePnP's on the
+// sub-pixel corners; with refine_with_depth, its plane is replaced by the plane fitted to
+// the frame's depth on the board and the grid fitted to the corners' rays cut with it.
 bool detect_checkerboard(const RgbdFrame& frame, const CheckerboardParams& board,
                          Eigen::Isometry3d& T_camera_board);
 

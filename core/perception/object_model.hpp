@@ -12,7 +12,10 @@
 //   uint32 descriptor_size (128 for SIFT), uint64 n_features, then n_features x
 //     (float32 x, y, z [m, object frame], float32 descriptor[descriptor_size])
 // Points are kept (not only the surfels) so that a model can be extended with more views
-// and rebuilt with other map parameters.
+// and rebuilt with other map parameters. The default table model is stored in this format
+// as DATA/table_model.bin (sim/trial/table_model.hpp, `cocarry learn-model`): table frame
+// with its origin on the top's upper face, x along the length, z up; ~600k points, ~4300
+// features, ~21 MB.
 
 #include <cstdint>
 #include <string>

@@ -580,4 +580,35 @@ TEST(Serve, BadCommandLinesExitTwoWithOneLine) {
   fs::remove_all(dir);
 }
 
+// The stored table model: learn-model writes it; a file that is not a model stops serve
+// and run at the start with one line naming it (and is left alone).
+TEST(Serve, TableModelIsLearnedOnRequestAndABadStoredOneIsAnError) {
+  const auto dir = make_temp_dir("model");
+  {
+    Process learn({"learn-model", "--out", (dir / "m" / "table.bin").string(), "--views", "6"}, dir / "err.txt");
+    const auto line = learn.read_line(60s);
+    ASSERT_TRUE(line) << slurp(dir / "err.txt");
+    EXPECT_TRUE(line->starts_with("table model saved to " + (dir / "m" / "table.bin").string())) << *line;
+    EXPECT_EQ(learn.wait(10s), 0);
+    EXPECT_GT(fs::file_size(dir / "m" / "table.bin"), 100000u);
+  }
+  fs::create_directories(dir / "data");
+  const fs::path bad = dir / "data" / "table_model.bin";
+  std::ofstream(bad) << "garbage";
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"serve", "--listen", "127.0.0.1:0", "--data", (dir / "data").string()},
+        std::vector<std::string>{"run", "--parcours", "parcours1", "--model", bad.string()}}) {
+    SCOPED_TRACE(args.front());
+    Process p(args, dir / "err.txt");
+    EXPECT_FALSE(p.read_line(5s).has_value());  // nothing on stdout
+    EXPECT_EQ(p.wait(5s), 2);
+    const std::string err = slurp(dir / "err.txt");
+    EXPECT_TRUE(err.starts_with("cocarry: ")) << err;
+    EXPECT_NE(err.find(bad.string()), std::string::npos) << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  }
+  EXPECT_EQ(fs::file_size(bad), 7u);
+  fs::remove_all(dir);
+}
+
 }  // namespace

@@ -86,6 +86,14 @@ TEST(Cli, ErrorsAreOneLineWithTheReason) {
       {{"serve", "--read-timeout", "nan"}, "got 'nan'"},
       {{"serve", "--heartbeat-hz", "-5"}, "got '-5'"},
       {{"serve", "--data", ""}, "bad value for --data"},
+      {{"serve", "--model", ""}, "bad value for --model"},
+      {{"run", "--parcours", "parcours1", "--model="}, "bad value for --model"},
+      {{"experiment", "--parcours", "parcours1", "--data", ""}, "bad value for --data"},
+      {{"learn-model", "--views", "2"}, "got '2'"},
+      {{"learn-model", "--views", "65"}, "got '65'"},
+      {{"learn-model", "--out"}, "--out needs a value"},
+      {{"learn-model", "--out", ""}, "bad value for --out"},
+      {{"learn-model", "extra"}, "unexpected argument 'extra'"},
   };
   for (const auto& c : cases) {
     std::string joined;
@@ -112,6 +120,33 @@ TEST(Cli, HelpForProgramAndSubcommand) {
     EXPECT_NE(p.text.find(option), std::string::npos) << option;
   }
   EXPECT_EQ(parse({"--version"}).outcome, ParseOutcome::kHelp);
+}
+
+TEST(Cli, TableModelStoreOptions) {
+  // Default: the data directory's table_model.bin; --model overrides it.
+  auto p = parse({"run", "--parcours", "parcours1"});
+  ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
+  EXPECT_EQ(std::get<RunOptions>(p.options).store.path(), "data/table_model.bin");
+  p = parse({"experiment", "--parcours", "parcours2", "--data", "/d"});
+  ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
+  EXPECT_EQ(std::get<ExperimentOptions>(p.options).store.path(), "/d/table_model.bin");
+  p = parse({"record", "--parcours", "parcours1", "--out", "o", "--data", "/d", "--model=/m.bin"});
+  ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
+  EXPECT_EQ(std::get<RecordOptions>(p.options).store.path(), "/m.bin");
+  p = parse({"serve", "--model", "/m.bin"});
+  ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
+  EXPECT_EQ(*serve_of(p).model_file, "/m.bin");
+  p = parse({"learn-model", "--out", "/x/t.bin", "--views=12", "--json"});
+  ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
+  const auto& l = std::get<LearnModelOptions>(p.options);
+  EXPECT_EQ(l.store.path(), "/x/t.bin");
+  EXPECT_EQ(l.views, 12);
+  EXPECT_TRUE(l.json);
+  p = parse({"learn-model"});
+  ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
+  EXPECT_EQ(std::get<LearnModelOptions>(p.options).store.path(), "data/table_model.bin");
+  EXPECT_EQ(std::get<LearnModelOptions>(p.options).views, 24);
+  EXPECT_NE(parse({"--help"}).text.find("learn-model"), std::string::npos);
 }
 
 class ResolveTest : public ::testing::Test {

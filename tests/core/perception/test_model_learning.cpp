@@ -70,6 +70,43 @@ TEST(Checkerboard, PoseMatchesGroundTruth) {
   EXPECT_FALSE(detect_checkerboard(empty, board, T));
 }
 
+// From farther and at a slant, on an aliased image (as the simulator renders), the
+// corners tilt the board by tenths of a degree; the depth image's plane fixes the tilt
+// (refine_with_depth).
+TEST(Checkerboard, DepthPlaneRefinesTheTilt) {
+  CheckerboardParams board;
+  board.square_m = 0.08;
+  std::mt19937 rng(2);
+  test::SceneRenderParams rp;
+  rp.depth_noise_coeff = 1.425e-3;  // the Kinect's
+  const Eigen::Isometry3d T_world_board = Eigen::Isometry3d::Identity();
+  double pnp_sum = 0, refined_sum = 0, refined_max = 0;
+  int n = 0;
+  for (const Eigen::Vector3d& eye : {Eigen::Vector3d(-1.6, 0.3, 1.3), Eigen::Vector3d(-1.0, -1.3, 1.5),
+                                     Eigen::Vector3d(0.3, 1.7, 1.2), Eigen::Vector3d(1.5, 0.8, 1.6)}) {
+    const Eigen::Isometry3d T_world_camera = test::look_at(eye, Eigen::Vector3d(0, 0, 0));
+    RgbdFrame frame;
+    test::render({test::make_checkerboard(T_world_board, 5, 4, board.square_m)}, T_world_camera,
+                 test::kinect_intrinsics(640, 480), rp, rng, frame);
+    const Eigen::Vector3d up = T_world_camera.linear().transpose() * Eigen::Vector3d::UnitZ();
+    Eigen::Isometry3d T_pnp, T_refined;
+    board.refine_with_depth = false;
+    ASSERT_TRUE(detect_checkerboard(frame, board, T_pnp)) << eye.transpose();
+    board.refine_with_depth = true;
+    ASSERT_TRUE(detect_checkerboard(frame, board, T_refined)) << eye.transpose();
+    const double pnp = std::acos(std::min(1.0, T_pnp.linear().col(2).dot(up)));
+    const double refined = std::acos(std::min(1.0, T_refined.linear().col(2).dot(up)));
+    pnp_sum += pnp;
+    refined_sum += refined;
+    refined_max = std::max(refined_max, refined);
+    ++n;
+  }
+  std::printf("board tilt error: solvePnP mean %.3f deg, with the depth plane mean %.3f max %.3f deg\n",
+              pnp_sum / n * 180 / M_PI, refined_sum / n * 180 / M_PI, refined_max * 180 / M_PI);
+  EXPECT_LT(refined_max, 0.15 * M_PI / 180);
+  EXPECT_LT(refined_sum, pnp_sum);
+}
+
 // Learns the table from views with the board beside it, then checks the model: its
 // extent, no floor in it, and that the tracker and global registration work with it.
 class ModelLearningTest : public ::testing::Test {

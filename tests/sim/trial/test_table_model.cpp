@@ -67,12 +67,13 @@ TEST(TableModel, MarkerPosesMatchGroundTruthAndTheModelIsTheTable) {
               found, 1e3 * sum_position / std::max(found, 1), 1e3 * max_position, max_angle / kDeg,
               1e3 * max_table);
   EXPECT_GE(found, 19);
-  // The camera 1.5-2.5 m from the marker: a fraction of a degree moves it centimetres;
-  // what the model sees of the error is how far the table moves (last bound).
-  EXPECT_LT(sum_position / found, 0.015);
-  EXPECT_LT(max_position, 0.05);
-  EXPECT_LT(max_angle, 1.2 * kDeg);
-  EXPECT_LT(max_table, 0.015);
+  // Measured: mean 2.3 mm, max 5.8 mm, 0.18 deg, table 3.5 mm. solvePnP alone (without
+  // the depth plane) gave 8.8 / 40 mm, 0.96 deg, table 12 mm, and the carries with that
+  // model failed (4 of 4 trials of parcours 1 and 2 lost the table).
+  EXPECT_LT(sum_position / found, 0.005);
+  EXPECT_LT(max_position, 0.015);
+  EXPECT_LT(max_angle, 0.4 * kDeg);
+  EXPECT_LT(max_table, 0.006);
 
   // The table frame: origin on the top's upper face, centred; 1.0 x 0.6 x 0.74 m.
   const ObjectModel& m = l.model;
