@@ -38,7 +38,7 @@ const OptionSpec<ServeOptions> kServeOptions[] = {
        return std::nullopt;
      }},
     {"--model", "FILE",
-     "table model file (default: DATA/table_model.bin; learned and saved at the first carry if missing)",
+     "table model file (default: DATA/table_model.bin; learned in the background and saved if missing)",
      [](std::string_view v, ServeOptions& o) -> Error {
        if (v.empty()) return "expected a file, got ''";
        o.model_file = std::string(v);

@@ -92,11 +92,11 @@ int run_serve(const ServeOptions& options) {
   if (options.model_file) store.model_file = *options.model_file;
   const std::string model_path = store.path();
   std::error_code model_ec;
-  if (std::filesystem::exists(model_path, model_ec)) {
-    if (!use_stored_table_model(store)) return 2;
+  const bool model_stored = std::filesystem::exists(model_path, model_ec);
+  if (model_stored) {
+    if (!use_stored_table_model(store, false)) return 2;
   } else {
     sim::set_table_model_file(model_path);
-    spdlog::info("table model: none stored at \"{}\"; learned and saved there at the first carry", model_path);
   }
 
   // Block the signals in every thread; the main thread takes them with sigwait.
@@ -131,12 +131,17 @@ int run_serve(const ServeOptions& options) {
   spdlog::info(
       "serving url={} web_root=\"{}\" data_dir=\"{}\" threads={} body_limit_bytes={} read_timeout_s={}", url,
       params.web_root, params.data_dir, params.threads, params.body_limit_bytes, params.read_timeout_s);
+  if (model_stored)
+    spdlog::info("table model: loaded \"{}\" in {:.2f} s", model_path, sim::default_table_model_source().seconds);
+  else
+    spdlog::info("table model: none stored at \"{}\"; learning it now and saving it there", model_path);
   int signal_number = 0;
   {
     Heartbeat heartbeat(hub, params.heartbeat_hz, started);
     sigwait(&signals, &signal_number);
     spdlog::info("shutdown signal={}", signal_number == SIGINT ? "SIGINT" : "SIGTERM");
   }
+  sim::cancel_default_table_model_learning();  // the warm-up learning must not delay the exit
   carry->shutdown();
   http.stop();
   spdlog::info("stopped");

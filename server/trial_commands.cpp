@@ -56,7 +56,7 @@ void print_result(const sim::TrialResult& r) {
 
 }  // namespace
 
-bool use_stored_table_model(const ModelStoreOptions& store) {
+bool use_stored_table_model(const ModelStoreOptions& store, bool report) {
   const std::string path = store.path();
   try {
     sim::set_table_model_file(path);
@@ -66,6 +66,7 @@ bool use_stored_table_model(const ModelStoreOptions& store) {
     return false;
   }
   const sim::TableModelSource s = sim::default_table_model_source();
+  if (!report) return true;
   if (s.loaded)
     std::fprintf(stderr, "table model: loaded %s (%.2f s)\n", path.c_str(), s.seconds);
   else if (s.saved)

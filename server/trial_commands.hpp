@@ -49,8 +49,9 @@ struct LearnModelOptions {
 
 // Makes the stored table model the process's default model (sim/trial/table_model.hpp):
 // loads it, or learns and saves it when the file does not exist. Prints what it did on
-// stderr; on an unreadable or invalid file prints one line naming it and returns false.
-bool use_stored_table_model(const ModelStoreOptions& store);
+// stderr when report is set; on an unreadable or invalid file prints one line naming it
+// and returns false.
+bool use_stored_table_model(const ModelStoreOptions& store, bool report = true);
 
 int run_trial_command(const RunOptions& options);
 int run_experiment_command(const ExperimentOptions& options);

@@ -115,6 +115,7 @@ TableModelLearning learn_table_model(const TableModelLearningParams& params) {
   RgbdFrame frame, small;
   int found = 0;
   for (int k = 0; k < params.views; ++k) {
+    if (params.cancel && params.cancel->load()) throw std::runtime_error("table model learning: canceled");
     // Views on an arc around the marker's end of the table, alternating in height and
     // distance as the robot's head sees the table.
     const double f = params.views > 1 ? static_cast<double>(k) / (params.views - 1) : 0.5;
@@ -161,6 +162,18 @@ TableModelLearning learn_table_model(const TableModelLearningParams& params) {
   return out;
 }
 
+namespace {
+std::atomic<bool> g_cancel_default{false};
+
+TableModelLearningParams default_learning() {
+  TableModelLearningParams p;
+  p.cancel = &g_cancel_default;
+  return p;
+}
+}  // namespace
+
+void cancel_default_table_model_learning() { g_cancel_default = true; }
+
 void save_table_model(const ObjectModel& model, const std::string& path) {
   namespace fs = std::filesystem;
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
@@ -191,7 +204,7 @@ ObjectModel load_or_learn_table_model(const std::string& path, TableModelSource*
     model = load_object_model(path);
     s.loaded = true;
   } else {
-    model = learn_table_model().model;
+    model = learn_table_model(default_learning()).model;
     try {
       save_table_model(model, path);
       s.saved = true;
@@ -255,7 +268,7 @@ const ObjectModel& default_table_object_model() {
       d.model = std::make_unique<ObjectModel>(load_or_learn_table_model(*file, &source));
     } else {
       const auto start = std::chrono::steady_clock::now();
-      d.model = std::make_unique<ObjectModel>(learn_table_model().model);
+      d.model = std::make_unique<ObjectModel>(learn_table_model(default_learning()).model);
       source.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
     std::lock_guard lock(d.mutex);

@@ -10,6 +10,7 @@
 // The model is stored in a file (format: core/perception/object_model.hpp); a process
 // loads it from there, or learns and saves it when the file does not exist yet.
 
+#include <atomic>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -43,6 +44,9 @@ struct TableModelLearningParams {
   // The point the views look at, in the table frame [m]: between the table and the marker,
   // so that each view sees both.
   Eigen::Vector3d view_target_table_m{-0.4, 0.0, -0.45};
+  // Checked before each view: when set, learning stops with std::runtime_error (a
+  // server shutting down does not wait for it). Not owned; may be null.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 // One training view, scored against the renderer's ground truth.
@@ -63,7 +67,8 @@ struct TableModelLearning {
 };
 
 // Renders the training views and learns the model. Throws std::invalid_argument for bad
-// parameters and std::runtime_error when the marker is found in fewer than 3 views.
+// parameters and std::runtime_error when the marker is found in fewer than 3 views or
+// learning is canceled.
 TableModelLearning learn_table_model(const TableModelLearningParams& params = {});
 
 // The model file the process-wide default model comes from (see
@@ -84,6 +89,10 @@ struct TableModelSource {
 };
 // Valid after the first use of the default model.
 TableModelSource default_table_model_source();
+
+// Stops learning the default model (at the next view): its user gets std::runtime_error
+// and a later use tries again. For shutdown; cannot be undone.
+void cancel_default_table_model_learning();
 
 // Saves under a temporary name next to path, then renames it to path: a reader (or a
 // process learning at the same first start) only ever sees whole files. Creates the

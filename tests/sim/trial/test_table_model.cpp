@@ -122,6 +122,27 @@ TEST(TableModel, LearnedAndSavedWhenMissingThenLoaded) {
   fs::remove_all(dir);
 }
 
+TEST(TableModel, LearningStopsWhenCanceledAndRejectsBadParameters) {
+  const std::atomic<bool> cancel{true};
+  TableModelLearningParams p;
+  p.cancel = &cancel;
+  try {
+    learn_table_model(p);
+    ADD_FAILURE() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("canceled"), std::string::npos) << e.what();
+  }
+  TableModelLearningParams bad;
+  bad.views = 0;
+  EXPECT_THROW(learn_table_model(bad), std::invalid_argument);
+  bad = {};
+  bad.heights_m.clear();
+  EXPECT_THROW(learn_table_model(bad), std::invalid_argument);
+  bad = {};
+  bad.marker_square_m = 0;
+  EXPECT_THROW(learn_table_model(bad), std::invalid_argument);
+}
+
 TEST(TableModel, AnInvalidStoredFileIsAnErrorNamingIt) {
   const fs::path file = temp_path("garbage.bin");
   std::ofstream(file) << "not a model";
