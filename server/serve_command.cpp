@@ -8,6 +8,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -20,6 +21,8 @@
 #include "server/http_server.hpp"
 #include "server/hub.hpp"
 #include "server/router.hpp"
+#include "server/trial_commands.hpp"
+#include "sim/trial/table_model.hpp"
 
 namespace cocarry::cli {
 namespace {
@@ -82,6 +85,19 @@ int run_serve(const ServeOptions& options) {
     return 2;
   }
   setup_logging();
+  // The table model: loaded now when stored (a bad file stops the start), otherwise
+  // learned and saved at the first carry, so that a fresh server starts at once.
+  ModelStoreOptions store;
+  store.data_dir = params.data_dir;
+  if (options.model_file) store.model_file = *options.model_file;
+  const std::string model_path = store.path();
+  std::error_code model_ec;
+  const bool model_stored = std::filesystem::exists(model_path, model_ec);
+  if (model_stored) {
+    if (!use_stored_table_model(store, false)) return 2;
+  } else {
+    sim::set_table_model_file(model_path);
+  }
 
   // Block the signals in every thread; the main thread takes them with sigwait.
   sigset_t signals;
@@ -115,12 +131,17 @@ int run_serve(const ServeOptions& options) {
   spdlog::info(
       "serving url={} web_root=\"{}\" data_dir=\"{}\" threads={} body_limit_bytes={} read_timeout_s={}", url,
       params.web_root, params.data_dir, params.threads, params.body_limit_bytes, params.read_timeout_s);
+  if (model_stored)
+    spdlog::info("table model: loaded \"{}\" in {:.2f} s", model_path, sim::default_table_model_source().seconds);
+  else
+    spdlog::info("table model: none stored at \"{}\"; learning it now and saving it there", model_path);
   int signal_number = 0;
   {
     Heartbeat heartbeat(hub, params.heartbeat_hz, started);
     sigwait(&signals, &signal_number);
     spdlog::info("shutdown signal={}", signal_number == SIGINT ? "SIGINT" : "SIGTERM");
   }
+  sim::cancel_default_table_model_learning();  // the warm-up learning must not delay the exit
   carry->shutdown();
   http.stop();
   spdlog::info("stopped");
