@@ -18,7 +18,9 @@ namespace {
 
 // Frames trace 16-wide packets over 4x4 pixel tiles (AVX-512 where the CPU has it;
 // Embree emulates the width otherwise); the raw baseline of the benchmark keeps the
-// 8-wide 4x2 packets that REFERENCE.md's floor was measured with.
+// 8-wide 4x2 packets that REFERENCE.md's floor was measured with. Shadow rays go
+// 16-wide too: Debian's Embree 3.13 spins in coherent rtcOccluded16 only with
+// instanced scenes (AVX-512), and Scene has no instances.
 constexpr int kTileW = 4;
 constexpr int kTileH = 4;
 constexpr int kRawTileH = 2;
@@ -142,12 +144,14 @@ void RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f, int t
   const Eigen::Vector3f light = Eigen::Vector3f(0.3f, 0.2f, 1.0f).normalized();
   RTCIntersectContext ctx = coherent_context();
   alignas(64) RTCRayHit16 rh;
-  // Shadow rays go as two 8-wide packets: Debian's Embree 3.13 spins in rtcOccluded16
-  // with instanced scenes on this CPU (AVX-512), while rtcIntersect16 is sound.
-  alignas(32) RTCRay8 shadow[2];
+  alignas(64) RTCRay16 shadow;
   alignas(64) int valid[16];
-  alignas(32) int shadow_valid[2][8];
+  alignas(64) int shadow_valid[16];
   int index[16];
+  // Lanes of the shadow packet that are not cast still hold a finite ray: Embree's
+  // coherent packet traversal reads all lanes.
+  for (int k = 0; k < 16; ++k)
+    init_ray(shadow, k, f.projector_world, f.R_world_camera.col(2), kShadowTfar, params_.ray_mask);
   for (int tx = 0; tx < w / kTileW; ++tx) {
     for (int k = 0; k < 16; ++k) {
       const int x = tx * kTileW + (k & 3), y = tile_row * kTileH + (k >> 2);
@@ -162,19 +166,19 @@ void RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f, int t
       valid[k] = -1;
     }
     rtcIntersect16(valid, s.top, &ctx, &rh);
-    bool any_shadow[2] = {false, false};
+    bool any_shadow = false;
     for (int k = 0; k < 16; ++k) {
       const int idx = index[k];
       std::uint8_t* rgb = out.rgb.data() + 3 * static_cast<std::size_t>(idx);
-      shadow_valid[k >> 3][k & 7] = 0;
+      shadow_valid[k] = 0;
       if (rh.hit.geomID[k] == kInvalid) {
         rgb[0] = rgb[1] = rgb[2] = 0;
         ideal_depth_m_[static_cast<std::size_t>(idx)] = 0.0f;
         state_[static_cast<std::size_t>(idx)] = kNoDepth;
         continue;
       }
-      const detail::SurfaceSample surf = detail::surface_at(s, rh.hit.instID[0][k], rh.hit.geomID[k],
-                                                            rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k]);
+      const detail::SurfaceSample surf =
+          detail::surface_at(s, rh.hit.geomID[k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k]);
       const Eigen::Vector3f d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
       const float z = rh.ray.tfar[k];
       const float cos_i = std::abs(surf.normal_world.dot(d)) * inv_ray_norm_[static_cast<std::size_t>(idx)];
@@ -189,18 +193,16 @@ void RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f, int t
       state_[static_cast<std::size_t>(idx)] = candidate ? kCandidate : kNoDepth;
       if (candidate && kp.shadows) {
         const Eigen::Vector3f hit = f.origin_world + z * d;
-        init_ray(shadow[k >> 3], k & 7, f.projector_world, hit - f.projector_world, kShadowTfar,
-                 params_.ray_mask);
-        shadow_valid[k >> 3][k & 7] = -1;
-        any_shadow[k >> 3] = true;
+        init_ray(shadow, k, f.projector_world, hit - f.projector_world, kShadowTfar, params_.ray_mask);
+        shadow_valid[k] = -1;
+        any_shadow = true;
       }
     }
-    for (int half = 0; half < 2; ++half) {
-      if (!any_shadow[half]) continue;
-      rtcOccluded8(shadow_valid[half], s.top, &ctx, &shadow[half]);
-      for (int k = 0; k < 8; ++k)
-        if (shadow_valid[half][k] && shadow[half].tfar[k] < 0.0f)
-          state_[static_cast<std::size_t>(index[8 * half + k])] = kShadowed;
+    if (!any_shadow) continue;
+    rtcOccluded16(shadow_valid, s.top, &ctx, &shadow);
+    for (int k = 0; k < 16; ++k) {
+      if (shadow_valid[k] && shadow.tfar[k] < 0.0f) state_[static_cast<std::size_t>(index[k])] = kShadowed;
+      shadow.tfar[k] = kShadowTfar;  // an occluded lane holds -inf
     }
   }
 }

@@ -84,6 +84,8 @@ WorldScene::WorldScene(const WorldGroundTruth& gt, const WorldSceneParams& param
   if (params.T_world_marker)
     scene_.add_static(make_checkerboard_marker(params.marker), *params.T_world_marker);
 
+  // One group per rigid or articulated whole: the table, each person, the robot.
+  const BodyGroupId table_group = scene_.add_group();
   for (std::size_t i = 0; i < gt.table.parts.size(); ++i) {
     const BodyPart& part = gt.table.parts[i];
     Mesh mesh = shape_mesh(part.shape, to_rgb8(part.rgb));
@@ -99,11 +101,12 @@ WorldScene::WorldScene(const WorldGroundTruth& gt, const WorldSceneParams& param
       mesh.texture.light = params.table_top_color2;
       mesh.texture.mosaic_seed = params.table_mosaic_seed;
     }
-    table_bodies_.push_back(scene_.add_body(mesh, part.T_world_part));
+    table_bodies_.push_back(scene_.add_body(mesh, part.T_world_part, table_group));
   }
   auto add_person = [&](const HumanGroundTruth& person, std::vector<BodyId>& bodies) {
+    const BodyGroupId group = scene_.add_group();
     for (const auto& part : person.parts) {
-      const BodyId id = scene_.add_body(shape_mesh(part.shape, to_rgb8(part.rgb)), part.T_world_part);
+      const BodyId id = scene_.add_body(shape_mesh(part.shape, to_rgb8(part.rgb)), part.T_world_part, group);
       scene_.set_body_visible(id, person.present);
       bodies.push_back(id);
     }
@@ -114,6 +117,7 @@ WorldScene::WorldScene(const WorldGroundTruth& gt, const WorldSceneParams& param
   const Eigen::Vector3d base_laser = gt.robot.T_world_base_laser.translation();
   const Eigen::Vector3d chest_laser = gt.robot.T_world_chest_laser.translation();
   const Eigen::Vector3d camera = gt.robot.T_world_camera.translation();
+  const BodyGroupId robot_group = scene_.add_group();
   for (const auto& part : gt.robot.links) {
     if (params.skip_head_links && (part.name.rfind("head", 0) == 0 || part.name.rfind("camera", 0) == 0)) {
       robot_bodies_.push_back(-1);
@@ -123,7 +127,7 @@ WorldScene::WorldScene(const WorldGroundTruth& gt, const WorldSceneParams& param
     if (part_contains(part, base_laser, params.self_margin_m)) mask &= ~kRayMaskBaseLaser;
     if (part_contains(part, chest_laser, params.self_margin_m)) mask &= ~kRayMaskChestLaser;
     if (part_contains(part, camera, params.self_margin_m)) mask &= ~kRayMaskCamera;
-    const BodyId id = scene_.add_body(shape_mesh(part.shape, to_rgb8(part.rgb)), part.T_world_part);
+    const BodyId id = scene_.add_body(shape_mesh(part.shape, to_rgb8(part.rgb)), part.T_world_part, robot_group);
     scene_.set_body_mask(id, mask);
     robot_bodies_.push_back(id);
   }

@@ -113,14 +113,18 @@ void BM_Laser(benchmark::State& state, bool chest) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
-// Moving the bodies and recommitting the top level, as every sim step does.
+// Moving the bodies and recommitting, as every sim step does: the demo carry world at
+// 100 Hz over one second, played forwards and backwards (no jump at the ends).
 void BM_SceneUpdate(benchmark::State& state) {
   Fixture& f = demo_fixture();
-  const WorldGroundTruth a = make_demo_carry_world(1.0), b = make_demo_carry_world(1.1);
-  bool flip = false;
+  std::vector<WorldGroundTruth> steps;
+  for (int i = 0; i < 100; ++i) steps.push_back(make_demo_carry_world(1.0 + 0.01 * i));
+  std::size_t i = 0;
+  int dir = 1;
   for (auto _ : state) {
-    f.world.update(flip ? a : b);
-    flip = !flip;
+    f.world.update(steps[i]);
+    if ((dir > 0 && i + 1 == steps.size()) || (dir < 0 && i == 0)) dir = -dir;
+    i = static_cast<std::size_t>(static_cast<int>(i) + dir);
   }
   f.world.update(f.gt);
 }

@@ -425,6 +425,52 @@ TEST(Scene, StaticGeometryAddedAfterACommitIsSeen) {
   EXPECT_NEAR(f.depth_m[60 * 160 + 80], 2.0, 0.01);
 }
 
+TEST(Scene, BodiesOfOneGroupMoveHideAndMaskOnTheirOwn) {
+  // Three boxes in one group in front of a wall at 3 m: left, centre, right.
+  Scene scene;
+  scene.add_static(make_quad(-20, -20, 20, 20, {200, 200, 200}),
+                   Eigen::Isometry3d(Eigen::Translation3d(0, 0, 3.0)));
+  const BodyGroupId group = scene.add_group();
+  auto at = [](double x, double z) { return Eigen::Isometry3d(Eigen::Translation3d(x, 0, z)); };
+  const Mesh box = make_box({0.2f, 0.2f, 0.2f}, {200, 20, 20});
+  const BodyId left = scene.add_body(box, at(-0.5, 1.5), group);
+  const BodyId centre = scene.add_body(box, at(0.0, 1.5), group);
+  const BodyId right = scene.add_body(box, at(0.5, 1.5), group);
+  scene.commit();
+  RgbdRenderer r(params(160, 120, false, false));
+  RgbdFrame f;
+  const auto& in = r.intrinsics();
+  auto depth_at = [&](double x, double z) {  // depth of the pixel that sees world point (x, 0, z)
+    const long u = std::lround(in.fx * x / z + in.cx), v = std::lround(in.cy);
+    return f.depth_m[static_cast<std::size_t>(v * 160 + u)];
+  };
+  // Rendered depth at the left, centre and right box positions.
+  auto expect_depths = [&](double zl, double zc, double zr, std::uint64_t frame) {
+    r.render(scene, kCameraAtOrigin, 0, frame, f);
+    EXPECT_NEAR(depth_at(-0.5, zl), zl, 0.03) << "frame " << frame;
+    EXPECT_NEAR(depth_at(0.0, zc), zc, 0.03) << "frame " << frame;
+    EXPECT_NEAR(depth_at(0.5, zr), zr, 0.03) << "frame " << frame;
+  };
+  expect_depths(1.4, 1.4, 1.4, 0);
+  // Small steps (refit), then a jump of one box relative to the others (rebuild).
+  for (int i = 1; i <= 10; ++i) {
+    scene.set_body_pose(centre, at(0.0, 1.5 - 0.01 * i));
+    scene.commit();
+  }
+  scene.set_body_pose(right, at(0.5, 2.0));
+  scene.commit();
+  expect_depths(1.4, 1.3, 1.9, 1);
+  // Hiding one body and masking another out of the camera leave the third.
+  scene.set_body_visible(left, false);
+  scene.set_body_mask(right, kRayMaskAll & ~kRayMaskCamera);
+  scene.commit();
+  expect_depths(3.0, 1.3, 3.0, 2);
+  scene.set_body_visible(left, true);
+  scene.commit();
+  expect_depths(1.4, 1.3, 3.0, 3);
+  EXPECT_THROW(scene.add_body(box, at(0, 1), group + 1), std::out_of_range);
+}
+
 TEST(Scene, RejectsAMeshWhoseColoursDoNotMatchItsTriangles) {
   Scene scene;
   Mesh m = make_box({1, 1, 1}, {1, 2, 3});
