@@ -122,6 +122,13 @@ RgbdRenderer::RgbdRenderer(const RgbdRendererParams& params) : params_(params) {
     const double cdf = sigma_px > 0 ? 0.5 * std::erfc(-edge_px / (sigma_px * std::numbers::sqrt2)) : 0.5;
     lateral_thresholds_[static_cast<std::size_t>(i)] = static_cast<std::uint32_t>(std::lround(cdf * 65536.0));
   }
+  // Depth of each disparity step count, the same float division as the fallback in
+  // finish_row, down to half the minimum depth (noise rarely reaches below).
+  const float fb_per_step = static_cast<float>(k.ir_focal_px * k.baseline_m / k.disparity_step_px);
+  step_depth_m_.resize(static_cast<std::size_t>(fb_per_step / (0.5 * k.min_depth_m)) + 2);
+  step_depth_m_[0] = 0.0f;
+  for (std::size_t i = 1; i < step_depth_m_.size(); ++i)
+    step_depth_m_[i] = fb_per_step / static_cast<float>(i);
   // theta^2 / (pi/2 - theta)^2 of Nguyen's model, tabulated over cos(theta); the
   // grazing limit keeps theta well below pi/2.
   incidence_term_.resize(kIncidenceLutMax + 1);
@@ -260,8 +267,10 @@ void RgbdRenderer::finish_row(const FrameSetup& f, int y, RgbdFrame& out) {
     if (kp.quantise) {
       // kinect_quantise_depth_m in float: disparity in steps, rounded (positive, so
       // truncating d + 0.5 rounds), back to depth.
-      const float steps = static_cast<float>(static_cast<int>(f.fb_per_step / zm + 0.5f));
-      zm = steps > 0.0f ? f.fb_per_step / steps : 0.0f;
+      const int steps = static_cast<int>(f.fb_per_step / zm + 0.5f);
+      zm = static_cast<std::size_t>(steps) < step_depth_m_.size() ? step_depth_m_[static_cast<std::size_t>(steps)]
+           : steps > 0                                            ? f.fb_per_step / static_cast<float>(steps)
+                                                                  : 0.0f;
     }
     out_z = zm;
   }

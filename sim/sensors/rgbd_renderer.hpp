@@ -77,6 +77,7 @@ class RgbdRenderer {
   std::array<std::uint32_t, 2 * kMaxLateralShift> lateral_thresholds_{};
   static constexpr int kIncidenceLutMax = 1024;
   std::vector<float> incidence_term_;  // indexed by round(cos(theta) * kIncidenceLutMax)
+  std::vector<float> step_depth_m_;    // quantised depth by disparity step count
 };
 
 }  // namespace cocarry::sim
