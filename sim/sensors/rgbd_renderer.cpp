@@ -268,9 +268,10 @@ void RgbdRenderer::finish_row(const FrameSetup& f, int y, RgbdFrame& out) {
       // kinect_quantise_depth_m in float: disparity in steps, rounded (positive, so
       // truncating d + 0.5 rounds), back to depth.
       const int steps = static_cast<int>(f.fb_per_step / zm + 0.5f);
-      zm = static_cast<std::size_t>(steps) < step_depth_m_.size() ? step_depth_m_[static_cast<std::size_t>(steps)]
-           : steps > 0                                            ? f.fb_per_step / static_cast<float>(steps)
-                                                                  : 0.0f;
+      zm = static_cast<std::size_t>(steps) < step_depth_m_.size()
+               ? step_depth_m_[static_cast<std::size_t>(steps)]
+           : steps > 0 ? f.fb_per_step / static_cast<float>(steps)
+                       : 0.0f;
     }
     out_z = zm;
   }

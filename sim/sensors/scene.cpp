@@ -141,7 +141,8 @@ void build_slot(SceneImpl& s, std::size_t k) {
   std::vector<const Eigen::Isometry3d*> poses;
   slot.T_world_body_at_build.clear();
   slot.radius_m = 0;
-  const Eigen::Vector3d origin = s.bodies[static_cast<std::size_t>(slot.bodies.front())].T_world_body.translation();
+  const Eigen::Vector3d origin =
+      s.bodies[static_cast<std::size_t>(slot.bodies.front())].T_world_body.translation();
   for (int b : slot.bodies) {
     BodyRecord& body = s.bodies[static_cast<std::size_t>(b)];
     parts.push_back(&body.part);
@@ -150,7 +151,8 @@ void build_slot(SceneImpl& s, std::size_t k) {
     body.part.R_world_part = body.T_world_body.linear().cast<float>();
     body.moved = false;
     slot.T_world_body_at_build.push_back(body.T_world_body);
-    slot.radius_m = std::max(slot.radius_m, (body.T_world_body.translation() - origin).norm() + body.part.radius_m);
+    slot.radius_m =
+        std::max(slot.radius_m, (body.T_world_body.translation() - origin).norm() + body.part.radius_m);
   }
   RTCGeometry g = new_geometry(s.device, parts, triangle_parts);
   write_vertices(g, meshes, poses);
@@ -168,7 +170,8 @@ void build_slot(SceneImpl& s, std::size_t k) {
 
 // Regroups the visible bodies into slots by (group, mask) and builds them all.
 void rebuild_layout(SceneImpl& s) {
-  for (std::size_t k = 0; k < s.slots.size(); ++k) detach(s, s.slots[k].geometry, static_cast<unsigned>(k) + 1);
+  for (std::size_t k = 0; k < s.slots.size(); ++k)
+    detach(s, s.slots[k].geometry, static_cast<unsigned>(k) + 1);
   s.slots.clear();
   std::map<std::pair<int, std::uint32_t>, std::size_t> slot_of;
   for (std::size_t b = 0; b < s.bodies.size(); ++b) {
@@ -199,7 +202,8 @@ double drift_m(const SceneImpl& s, const GeometrySlot& slot) {
   for (std::size_t i = 1; i < slot.bodies.size(); ++i) {
     const BodyRecord& body = s.bodies[static_cast<std::size_t>(slot.bodies[i])];
     const Eigen::Isometry3d predicted = M * slot.T_world_body_at_build[i];
-    const double angle = Eigen::AngleAxisd(predicted.linear().transpose() * body.T_world_body.linear()).angle();
+    const double angle =
+        Eigen::AngleAxisd(predicted.linear().transpose() * body.T_world_body.linear()).angle();
     drift = std::max(drift, (body.T_world_body.translation() - predicted.translation()).norm() +
                                 angle * body.part.radius_m);
   }
@@ -315,7 +319,9 @@ void Scene::set_body_mask(BodyId body, std::uint32_t mask) {
   impl_->layout_dirty = true;
 }
 
-const Eigen::Isometry3d& Scene::body_pose(BodyId body) const { return body_record(*impl_, body).T_world_body; }
+const Eigen::Isometry3d& Scene::body_pose(BodyId body) const {
+  return body_record(*impl_, body).T_world_body;
+}
 
 int Scene::body_count() const { return static_cast<int>(impl_->bodies.size()); }
 

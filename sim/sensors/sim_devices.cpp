@@ -28,14 +28,15 @@ bool SampleClock::would_be_due(double now_s) const { return index_at(now_s) > la
 
 SimRgbdCamera::SimRgbdCamera(const Scene& scene, const RgbdRendererParams& params, TimeSource now_s,
                              PoseSource T_world_camera, double rate_hz, double latency_s,
-                             CaptureHook before_capture)
+                             CaptureHook before_capture, CaptureHook before_render)
     : scene_(scene),
       renderer_(params),
       now_s_(std::move(now_s)),
       pose_(std::move(T_world_camera)),
       clock_(rate_hz),
       latency_s_(latency_s),
-      before_capture_(std::move(before_capture)) {
+      before_capture_(std::move(before_capture)),
+      before_render_(std::move(before_render)) {
   if (!now_s_ || !pose_) throw std::invalid_argument("SimRgbdCamera: time and pose sources must be set");
   // One frame in flight at most: a longer latency would need a scene per frame.
   if (!(latency_s >= 0 && latency_s <= 1.0 / rate_hz + 1e-12))
@@ -55,6 +56,7 @@ SimRgbdCamera::~SimRgbdCamera() {
 }
 
 void SimRgbdCamera::render(Capture& c) {
+  if (before_render_) before_render_();
   renderer_.render(scene_, c.T_world_camera, c.stamp_s, c.index, c.frame);
   if (c.covered) {
     std::fill(c.frame.rgb.begin(), c.frame.rgb.end(), std::uint8_t{0});

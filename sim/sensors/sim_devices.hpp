@@ -56,9 +56,11 @@ class SimRgbdCamera final : public RgbdCamera {
   // latency_s in [0, 1 / rate_hz]: 0 renders inside read(); more renders on a thread of
   // the camera's own between exposure and delivery. Throws std::invalid_argument for a
   // latency outside that range or missing sources.
+  // before_render runs where the frame renders (the render thread when latency_s > 0),
+  // after before_capture: e.g. the scene's commit, off the caller's thread.
   SimRgbdCamera(const Scene& scene, const RgbdRendererParams& params, TimeSource now_s,
                 PoseSource T_world_camera, double rate_hz = 30.0, double latency_s = 0.0,
-                CaptureHook before_capture = {});
+                CaptureHook before_capture = {}, CaptureHook before_render = {});
   ~SimRgbdCamera() override;
   SimRgbdCamera(const SimRgbdCamera&) = delete;
   SimRgbdCamera& operator=(const SimRgbdCamera&) = delete;
@@ -98,7 +100,7 @@ class SimRgbdCamera final : public RgbdCamera {
   PoseSource pose_;
   SampleClock clock_;
   double latency_s_;
-  CaptureHook before_capture_;
+  CaptureHook before_capture_, before_render_;
   Capture pending_;
   bool in_flight_ = false;  // pending_ was captured and is not delivered yet
   Eigen::Isometry3d last_T_world_camera_ = Eigen::Isometry3d::Identity();

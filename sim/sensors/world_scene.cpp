@@ -127,7 +127,8 @@ WorldScene::WorldScene(const WorldGroundTruth& gt, const WorldSceneParams& param
     if (part_contains(part, base_laser, params.self_margin_m)) mask &= ~kRayMaskBaseLaser;
     if (part_contains(part, chest_laser, params.self_margin_m)) mask &= ~kRayMaskChestLaser;
     if (part_contains(part, camera, params.self_margin_m)) mask &= ~kRayMaskCamera;
-    const BodyId id = scene_.add_body(shape_mesh(part.shape, to_rgb8(part.rgb)), part.T_world_part, robot_group);
+    const BodyId id =
+        scene_.add_body(shape_mesh(part.shape, to_rgb8(part.rgb)), part.T_world_part, robot_group);
     scene_.set_body_mask(id, mask);
     robot_bodies_.push_back(id);
   }
@@ -135,6 +136,11 @@ WorldScene::WorldScene(const WorldGroundTruth& gt, const WorldSceneParams& param
 }
 
 void WorldScene::update(const WorldGroundTruth& gt) {
+  move_bodies(gt);
+  scene_.commit();
+}
+
+void WorldScene::move_bodies(const WorldGroundTruth& gt) {
   check_layout("table", table_bodies_.size(), gt.table.parts.size());
   check_layout("human", human_bodies_.size(), gt.human.parts.size());
   check_layout("robot", robot_bodies_.size(), gt.robot.links.size());
@@ -152,7 +158,6 @@ void WorldScene::update(const WorldGroundTruth& gt) {
   for (std::size_t i = 0; i < passer_bodies_.size(); ++i) move_person(gt.passers_by[i], passer_bodies_[i]);
   for (std::size_t i = 0; i < robot_bodies_.size(); ++i)
     if (robot_bodies_[i] >= 0) scene_.set_body_pose(robot_bodies_[i], gt.robot.links[i].T_world_part);
-  scene_.commit();
 }
 
 std::size_t record_world_sequence(WorldScene& world, RgbdRenderer& renderer, const WorldStepper& step,

@@ -52,6 +52,9 @@ class WorldScene {
   // Moves every body to gt and commits. gt must have the layout of construction
   // (same part counts); throws std::invalid_argument otherwise.
   void update(const WorldGroundTruth& gt);
+  // update() without the commit: the bodies' new poses take effect at scene().commit(),
+  // which may then run on another thread (a camera's render thread).
+  void move_bodies(const WorldGroundTruth& gt);
 
   Scene& scene() { return scene_; }
   const Scene& scene() const { return scene_; }

@@ -97,9 +97,10 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
       [&] {
         WorldGroundTruth& t = exposure_truth[exposures++ % exposure_truth.size()];
         t = current_truth();
-        camera_scene.update(t);
+        camera_scene.move_bodies(t);
         exposed = &t;
-      });
+      },
+      [&] { camera_scene.scene().commit(); });
   auto update_laser_scene = [&] {
     if (laser_scene_at_s == world.now_s()) return;  // both lasers scan in this step
     laser_scene.update(current_truth());
