@@ -308,6 +308,9 @@ int main(int argc, char** argv) {
   int frames = 30;
   int tum_model_frames = 5;
   std::string tum_dir;
+  // Methods to run (comma list of surfel, gicp, ndt); leaving out GICP drops the speedup column.
+  std::string methods = "surfel,gicp,ndt";
+  bool global = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--json") {
@@ -318,14 +321,37 @@ int main(int argc, char** argv) {
       tum_dir = argv[++i];
     } else if (a == "--tum-model-frames" && i + 1 < argc) {
       tum_model_frames = std::atoi(argv[++i]);
+    } else if (a == "--methods" && i + 1 < argc) {
+      methods = argv[++i];
+    } else if (a == "--no-global") {
+      global = false;
     } else if (a == "--help" || a == "-h") {
       std::printf(
           "usage: bench_tracking [--frames N] [--json] [--tum DIR [--tum-model-frames K]]\n"
+          "                      [--methods surfel,gicp,ndt] [--no-global]\n"
           "Surfel tracker vs PCL GICP and NDT on the same frames (see the source header).\n");
       return 0;
     } else {
       std::fprintf(stderr, "bench_tracking: unknown option '%s' (try --help)\n", a.c_str());
       return 2;
+    }
+  }
+  bool run_surfel = false, run_gicp = false, run_ndt = false;
+  {
+    std::istringstream is(methods);
+    std::string m;
+    while (std::getline(is, m, ',')) {
+      if (m == "surfel") {
+        run_surfel = true;
+      } else if (m == "gicp") {
+        run_gicp = true;
+      } else if (m == "ndt") {
+        run_ndt = true;
+      } else {
+        std::fprintf(stderr, "bench_tracking: unknown method '%s' in --methods (surfel, gicp, ndt)\n",
+                     m.c_str());
+        return 2;
+      }
     }
   }
   if (frames < 2) {
@@ -415,54 +441,60 @@ int main(int argc, char** argv) {
     const double leaf = seq.width > 320 ? 0.02 : 0.01;
     SurfelTracker tracker(model);
     std::vector<MethodStats> stats(3);
-    run_method(
-        seq, first_scored, "surfel_tracker",
-        [&](const RgbdFrame& f, const Eigen::Isometry3d& guess) {
-          const SurfelTrackResult r = tracker.track(f, guess);
-          return Estimate{r.T_camera_object, r.lost};
-        },
-        stats[0]);
-    pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> gicp;
-    gicp.setMaximumIterations(30);
-    gicp.setMaxCorrespondenceDistance(0.1);
-    gicp.setTransformationEpsilon(1e-6);
-    gicp.setInputTarget(target);
-    {
-      // Build the target covariances once, outside the timing (a warm-up alignment).
-      Cloud::Ptr warm = scene_cloud(seq.frames[first_scored].rgbd,
-                                    seq.frames[first_scored].T_camera_object.inverse(), lo, hi, leaf);
-      gicp.setInputSource(warm);
-      Cloud out;
-      gicp.align(out, seq.frames[first_scored].T_camera_object.inverse().matrix().cast<float>());
+    stats[0].name = "surfel_tracker", stats[1].name = "pcl_gicp", stats[2].name = "pcl_ndt";
+    if (run_surfel)
+      run_method(
+          seq, first_scored, "surfel_tracker",
+          [&](const RgbdFrame& f, const Eigen::Isometry3d& guess) {
+            const SurfelTrackResult r = tracker.track(f, guess);
+            return Estimate{r.T_camera_object, r.lost};
+          },
+          stats[0]);
+    if (run_gicp) {
+      pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> gicp;
+      gicp.setMaximumIterations(30);
+      gicp.setMaxCorrespondenceDistance(0.1);
+      gicp.setTransformationEpsilon(1e-6);
+      gicp.setInputTarget(target);
+      {
+        // Build the target covariances once, outside the timing (a warm-up alignment).
+        Cloud::Ptr warm = scene_cloud(seq.frames[first_scored].rgbd,
+                                      seq.frames[first_scored].T_camera_object.inverse(), lo, hi, leaf);
+        gicp.setInputSource(warm);
+        Cloud out;
+        gicp.align(out, seq.frames[first_scored].T_camera_object.inverse().matrix().cast<float>());
+      }
+      run_method(
+          seq, first_scored, "pcl_gicp",
+          [&](const RgbdFrame& f, const Eigen::Isometry3d& guess) {
+            const Eigen::Isometry3d T_oc = guess.inverse();
+            gicp.setInputSource(scene_cloud(f, T_oc, lo, hi, leaf));
+            Cloud out;
+            gicp.align(out, T_oc.matrix().cast<float>());
+            Eigen::Isometry3d T(gicp.getFinalTransformation().cast<double>());
+            return Estimate{T.inverse(), !gicp.hasConverged()};
+          },
+          stats[1]);
     }
-    run_method(
-        seq, first_scored, "pcl_gicp",
-        [&](const RgbdFrame& f, const Eigen::Isometry3d& guess) {
-          const Eigen::Isometry3d T_oc = guess.inverse();
-          gicp.setInputSource(scene_cloud(f, T_oc, lo, hi, leaf));
-          Cloud out;
-          gicp.align(out, T_oc.matrix().cast<float>());
-          Eigen::Isometry3d T(gicp.getFinalTransformation().cast<double>());
-          return Estimate{T.inverse(), !gicp.hasConverged()};
-        },
-        stats[1]);
-    pcl::NormalDistributionsTransform<pcl::PointXYZ, pcl::PointXYZ> ndt;
-    ndt.setResolution(0.1f);
-    ndt.setStepSize(0.05);
-    ndt.setMaximumIterations(35);
-    ndt.setTransformationEpsilon(1e-4);
-    ndt.setInputTarget(target);
-    run_method(
-        seq, first_scored, "pcl_ndt",
-        [&](const RgbdFrame& f, const Eigen::Isometry3d& guess) {
-          const Eigen::Isometry3d T_oc = guess.inverse();
-          ndt.setInputSource(scene_cloud(f, T_oc, lo, hi, leaf));
-          Cloud out;
-          ndt.align(out, T_oc.matrix().cast<float>());
-          Eigen::Isometry3d T(ndt.getFinalTransformation().cast<double>());
-          return Estimate{T.inverse(), !ndt.hasConverged()};
-        },
-        stats[2]);
+    if (run_ndt) {
+      pcl::NormalDistributionsTransform<pcl::PointXYZ, pcl::PointXYZ> ndt;
+      ndt.setResolution(0.1f);
+      ndt.setStepSize(0.05);
+      ndt.setMaximumIterations(35);
+      ndt.setTransformationEpsilon(1e-4);
+      ndt.setInputTarget(target);
+      run_method(
+          seq, first_scored, "pcl_ndt",
+          [&](const RgbdFrame& f, const Eigen::Isometry3d& guess) {
+            const Eigen::Isometry3d T_oc = guess.inverse();
+            ndt.setInputSource(scene_cloud(f, T_oc, lo, hi, leaf));
+            Cloud out;
+            ndt.align(out, T_oc.matrix().cast<float>());
+            Eigen::Isometry3d T(ndt.getFinalTransformation().cast<double>());
+            return Estimate{T.inverse(), !ndt.hasConverged()};
+          },
+          stats[2]);
+    }
     const double gicp_median = percentile(stats[1].ms, 0.5);
     if (!json) {
       std::printf("\nsequence %s %dx%d, %zu frames (%d scored per method max)\n", seq.name.c_str(), seq.width,
@@ -473,8 +505,10 @@ int main(int argc, char** argv) {
     }
     js << (si ? "," : "") << "{\"name\":\"" << seq.name << "\",\"resolution\":\"" << seq.width << "x"
        << seq.height << "\",\"frames\":" << seq.frames.size() - first_scored << ",\"methods\":[";
+    bool first_method = true;
     for (std::size_t m = 0; m < stats.size(); ++m) {
       const MethodStats& s = stats[m];
+      if (s.ms.empty()) continue;  // not run (--methods)
       const double med = percentile(s.ms, 0.5), p95 = percentile(s.ms, 0.95);
       const int n = std::max(1, s.scored);
       const double tr = std::sqrt(s.se_t / n), rr = std::sqrt(s.se_r / n), pr = std::sqrt(s.se_pitch / n);
@@ -483,16 +517,17 @@ int main(int argc, char** argv) {
         std::printf("%-15s %9.3f %9.3f %8.1f %12.5f %11.5f %12.4f %11.4f %12.6f %8d %12.1fx\n",
                     s.name.c_str(), med, p95, 1000.0 / med, tr, s.max_t, rr, s.max_r, pr, s.failures,
                     speedup);
-      js << (m ? "," : "") << "{\"name\":\"" << s.name << "\",\"ms_median\":" << med << ",\"ms_p95\":" << p95
-         << ",\"trans_rmse_m\":" << tr << ",\"trans_max_m\":" << s.max_t << ",\"rot_rmse_deg\":" << rr
-         << ",\"rot_max_deg\":" << s.max_r << ",\"pitch_rmse_rad\":" << pr << ",\"failures\":" << s.failures
-         << ",\"speedup_vs_pcl_gicp\":" << speedup << "}";
+      js << (first_method ? "" : ",") << "{\"name\":\"" << s.name << "\",\"ms_median\":" << med
+         << ",\"ms_p95\":" << p95 << ",\"trans_rmse_m\":" << tr << ",\"trans_max_m\":" << s.max_t
+         << ",\"rot_rmse_deg\":" << rr << ",\"rot_max_deg\":" << s.max_r << ",\"pitch_rmse_rad\":" << pr
+         << ",\"failures\":" << s.failures << ",\"speedup_vs_pcl_gicp\":" << speedup << "}";
+      first_method = false;
     }
     js << "]}";
     std::fflush(stdout);
   }
   js << "]";
-  if (tum_dir.empty()) {
+  if (tum_dir.empty() && global) {
     // Global registration: random table placements in view, 640x480, one core.
     const ObjectModel learned = test::learn_table_all_around();
     GlobalRegistration reg(learned);
