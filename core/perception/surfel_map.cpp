@@ -1,6 +1,7 @@
 #include "core/perception/surfel_map.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -33,14 +34,34 @@ int direction_of(const Eigen::Vector3d& v) {
   return v.z() >= 0 ? 4 : 5;
 }
 
-// Adds x x^T to the upper triangle only (the lower one is filled at finalisation).
-inline void add_point_stats(SurfelStats& s, const Eigen::Matrix<double, 6, 1>& x,
-                            const Eigen::Vector3d& view) {
+// r8 / 255 for every byte: the colour conversion without three divisions per pixel.
+const std::array<double, 256> kByteToUnit = [] {
+  std::array<double, 256> t{};
+  for (int i = 0; i < 256; ++i) t[i] = i / 255.0;
+  return t;
+}();
+
+inline Eigen::Vector3d lab_of(const std::uint8_t* c) {
+  return unit_rgb_to_lab(kByteToUnit[c[0]], kByteToUnit[c[1]], kByteToUnit[c[2]]);
+}
+
+inline void add_point_sums(SurfelPointSums& s, const double x[6], const Eigen::Vector3d& view) {
   s.count += 1;
-  s.sum += x;
-  s.view_sum += view;
+  for (int r = 0; r < 6; ++r) s.sum[r] += x[r];
+  for (int r = 0; r < 3; ++r) s.view_sum[r] += view[r];
+  int k = 0;
   for (int c = 0; c < 6; ++c)
-    for (int r = 0; r <= c; ++r) s.sum_sq(r, c) += x[r] * x[c];
+    for (int r = 0; r <= c; ++r) s.sum_sq[k++] += x[r] * x[c];
+}
+
+// Direct sums as SurfelStats (same centre).
+inline void to_stats(const SurfelPointSums& p, SurfelStats& s) {
+  s.count = p.count;
+  for (int r = 0; r < 6; ++r) s.sum[r] = p.sum[r];
+  for (int r = 0; r < 3; ++r) s.view_sum[r] = p.view_sum[r];
+  int k = 0;
+  for (int c = 0; c < 6; ++c)
+    for (int r = 0; r <= c; ++r) s.sum_sq(r, c) = p.sum_sq[k++];
 }
 
 // Adds child statistics (relative to the child's centre) to a parent whose centre lies
@@ -75,21 +96,30 @@ SurfelMap::SurfelMap(const SurfelMapParams& params) : params_(params) {
   if (params_.num_levels < 1 || params_.num_levels > 12)
     throw std::invalid_argument("SurfelMapParams.num_levels must be in 1..12, got " +
                                 std::to_string(params_.num_levels));
-  for (int l = 0; l < params_.num_levels; ++l)
+  for (int l = 0; l < params_.num_levels; ++l) {
     level_resolution_m_.push_back(params_.min_resolution_m * (1 << l));
+    level_inv_resolution_.push_back(1.0 / level_resolution_m_.back());
+  }
+  // level >= l + 1 iff log2(2 lambda d^2 / min_res) > l (+ 1e-9, which keeps exact powers
+  // of two at the finer level), i.e. d^2 > min_res 2^(l + 1e-9) / (2 lambda).
+  for (int l = 0; l + 1 < params_.num_levels; ++l)
+    level_depth2_.push_back(params_.min_resolution_m * std::exp2(l + 1e-9) / (2.0 * params_.lambda));
   level_nodes_.resize(params_.num_levels);
   rehash(4096);
 }
 
 int SurfelMap::finest_level_for_depth(double depth_m) const {
-  const double res = std::max(params_.min_resolution_m, 2.0 * params_.lambda * depth_m * depth_m);
-  // Smallest level whose voxel is at least res (1e-9 guards exact powers of two).
-  const int level = static_cast<int>(std::ceil(std::log2(res / params_.min_resolution_m) - 1e-9));
-  return std::clamp(level, 0, params_.num_levels - 1);
+  // Smallest level whose voxel is at least max(min_res, 2 lambda d^2); a threshold
+  // search instead of a log2 per pixel.
+  const double d2 = depth_m * depth_m;
+  int level = 0;
+  while (level + 1 < params_.num_levels && d2 > level_depth2_[level]) ++level;
+  return level;
 }
 
 void SurfelMap::clear() {
   nodes_.clear();
+  node_centres_.clear();
   direct_.clear();
   total_.clear();
   surfels_.clear();
@@ -119,7 +149,7 @@ void SurfelMap::rehash(std::size_t capacity) {
 }
 
 Eigen::Vector3i SurfelMap::key_of(int level, const Eigen::Vector3d& p_m) const {
-  const double inv = 1.0 / level_resolution_m_[level];
+  const double inv = level_inv_resolution_[level];
   return {static_cast<int>(std::floor(p_m.x() * inv)), static_cast<int>(std::floor(p_m.y() * inv)),
           static_cast<int>(std::floor(p_m.z() * inv))};
 }
@@ -157,6 +187,7 @@ int SurfelMap::get_or_create_node(int level, const Eigen::Vector3i& key) {
   node.key = key;
   node.level = level;
   nodes_.push_back(node);
+  node_centres_.push_back(node_centre(node));
   level_nodes_[level].push_back(index);
   hash_keys_[h] = k;
   hash_values_[h] = index;
@@ -179,10 +210,9 @@ void SurfelMap::add_point(const Eigen::Vector3d& p_m, const Eigen::Vector3d& lab
   const int node = get_or_create_node(level, key_of(level, p_m));
   const Eigen::Vector3d view = sensor_origin_m - p_m;
   const int s = get_or_create_surfel(node, direction_of(view));
-  Eigen::Matrix<double, 6, 1> x;
-  x.head<3>() = p_m - node_centre(nodes_[node]);
-  x.tail<3>() = lab;
-  add_point_stats(direct_[s], x, view.normalized());
+  const Eigen::Vector3d rel = p_m - node_centres_[node];
+  const double x[6] = {rel.x(), rel.y(), rel.z(), lab.x(), lab.y(), lab.z()};
+  add_point_sums(direct_[s], x, view.normalized());
   ++num_points_;
 }
 
@@ -199,21 +229,62 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
   const Eigen::Vector3d origin = T_map_camera.translation();
   const Eigen::Isometry3d T_box_camera = options.T_box_map * T_map_camera;
   const double ifx = 1.0 / K.fx, ify = 1.0 / K.fy;
-  for (int v = 0; v < h; v += stride) {
+  // Pixels and depths that can hold box points: the box's corners bound its depth range
+  // and, when all lie in front of the camera, its image rectangle (the projection of a
+  // convex box lies in the hull of its projected corners). Only a speed-up: every point
+  // is still tested against the box itself.
+  int u0 = 0, u1 = w - 1, v0 = 0, v1 = h - 1;
+  double z_lo = params_.min_depth_m, z_hi = params_.max_depth_m;
+  if (options.crop) {
+    const Eigen::Isometry3d T_camera_box = T_box_camera.inverse();
+    double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300, zmin = 1e300, zmax = -1e300;
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d corner((c & 1) ? options.box_max_m.x() : options.box_min_m.x(),
+                                   (c & 2) ? options.box_max_m.y() : options.box_min_m.y(),
+                                   (c & 4) ? options.box_max_m.z() : options.box_min_m.z());
+      const Eigen::Vector3d q = T_camera_box * corner;
+      zmin = std::min(zmin, q.z()), zmax = std::max(zmax, q.z());
+      if (q.z() > 1e-6) {
+        umin = std::min(umin, K.fx * q.x() / q.z() + K.cx),
+        umax = std::max(umax, K.fx * q.x() / q.z() + K.cx);
+        vmin = std::min(vmin, K.fy * q.y() / q.z() + K.cy),
+        vmax = std::max(vmax, K.fy * q.y() / q.z() + K.cy);
+      }
+    }
+    z_lo = std::max(z_lo, zmin), z_hi = std::min(z_hi, zmax);
+    if (zmin > 1e-6) {
+      u0 = static_cast<int>(std::clamp(std::floor(umin), 0.0, double(w))),
+      u1 = static_cast<int>(std::clamp(std::ceil(umax), -1.0, double(w - 1)));
+      v0 = static_cast<int>(std::clamp(std::floor(vmin), 0.0, double(h))),
+      v1 = static_cast<int>(std::clamp(std::ceil(vmax), -1.0, double(h - 1)));
+    }
+  }
+  // The same pixel grid as without the bounds: multiples of the stride.
+  u0 = (u0 + stride - 1) / stride * stride, v0 = (v0 + stride - 1) / stride * stride;
+  const float zf_lo = static_cast<float>(z_lo), zf_hi = static_cast<float>(z_hi);
+  // Box coordinates of a pixel's point: z (A ray(u, v)) + t with ray linear in u.
+  const Eigen::Matrix3d A = T_box_camera.linear();
+  const Eigen::Vector3d t_box = T_box_camera.translation();
+  const Eigen::Vector3d ray_step_u = ifx * A.col(0);
+  for (int v = v0; v <= v1; v += stride) {
     std::uint64_t left_key = kEmptyKey;
     int left_node = -1;
-    for (int u = 0; u < w; u += stride) {
-      const int i = v * w + u;
-      const float z = frame.depth_m[i];
+    const double ray_y = (v - K.cy) * ify;
+    const Eigen::Vector3d ray_base = A * Eigen::Vector3d(-K.cx * ifx, ray_y, 1.0);
+    const float* depth_row = &frame.depth_m[v * w];
+    for (int u = u0; u <= u1; u += stride) {
+      const float z = depth_row[u];
       if (!(z >= params_.min_depth_m && z <= params_.max_depth_m)) continue;
+      if (!(z >= zf_lo && z <= zf_hi)) continue;
+      const int i = v * w + u;
       if (options.mask && options.mask[i] == 0) continue;
-      const Eigen::Vector3d p_c((u - K.cx) * ifx * z, (v - K.cy) * ify * z, z);
       if (options.crop) {
-        const Eigen::Vector3d p_b = T_box_camera * p_c;
+        const Eigen::Vector3d p_b = z * (ray_base + u * ray_step_u) + t_box;
         if ((p_b.array() < options.box_min_m.array()).any() ||
             (p_b.array() > options.box_max_m.array()).any())
           continue;
       }
+      const Eigen::Vector3d p_c((u - K.cx) * ifx * z, ray_y * z, z);
       const Eigen::Vector3d p = R * p_c + origin;
       const int level = finest_level_for_depth(z);
       const Eigen::Vector3i key = key_of(level, p);
@@ -232,11 +303,10 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
       row_nodes_[u] = node;
       const Eigen::Vector3d view = origin - p;
       const int s = get_or_create_surfel(node, direction_of(view));
-      const std::uint8_t* c = &frame.rgb[3 * i];
-      Eigen::Matrix<double, 6, 1> x;
-      x.head<3>() = p - node_centre(nodes_[node]);
-      x.tail<3>() = rgb_to_lab(c[0], c[1], c[2]);
-      add_point_stats(direct_[s], x, view / view.norm());
+      const Eigen::Vector3d rel = p - node_centres_[node];
+      const Eigen::Vector3d lab = lab_of(&frame.rgb[3 * i]);
+      const double x[6] = {rel.x(), rel.y(), rel.z(), lab.x(), lab.y(), lab.z()};
+      add_point_sums(direct_[s], x, view / view.norm());
       ++num_points_;
     }
   }
@@ -255,19 +325,21 @@ void SurfelMap::finalize() {
         if (nodes_[n].surfels[d] >= 0) get_or_create_surfel(p, d);
     }
   }
-  total_.assign(direct_.begin(), direct_.end());
+  total_.resize(direct_.size());
+  for (std::size_t i = 0; i < direct_.size(); ++i) to_stats(direct_[i], total_[i]);
   for (int l = 0; l + 1 < params_.num_levels; ++l) {
     for (const int n : level_nodes_[l]) {
       const SurfelNode& node = nodes_[n];
       const SurfelNode& parent = nodes_[node.parent];
-      const Eigen::Vector3d offset = node_centre(node) - node_centre(parent);
+      const Eigen::Vector3d offset = node_centres_[n] - node_centres_[node.parent];
       for (int d = 0; d < 6; ++d)
         if (node.surfels[d] >= 0) add_shifted(total_[parent.surfels[d]], total_[node.surfels[d]], offset);
     }
   }
   surfels_.resize(total_.size());
-  for (const SurfelNode& node : nodes_) {
-    const Eigen::Vector3d centre = node_centre(node);
+  for (std::size_t n = 0; n < nodes_.size(); ++n) {
+    const SurfelNode& node = nodes_[n];
+    const Eigen::Vector3d& centre = node_centres_[n];
     for (int d = 0; d < 6; ++d) {
       const int s = node.surfels[d];
       if (s < 0) continue;
@@ -286,13 +358,18 @@ void SurfelMap::finalize() {
       out.cov_m2 = cov.topLeftCorner<3, 3>() + params_.covariance_floor_m2 * Eigen::Matrix3d::Identity();
       out.colour_cov = cov.bottomRightCorner<3, 3>();
       out.cross_cov = cov.topRightCorner<3, 3>();
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-      es.computeDirect(out.cov_m2);
       out.view_dir =
           st.view_sum.norm() > 0 ? Eigen::Vector3d(st.view_sum.normalized()) : view_direction_axis(d);
-      Eigen::Vector3d n = es.eigenvectors().col(0);
-      if (n.dot(out.view_dir) < 0) n = -n;
-      out.normal = n;
+      // Normals only where they are used: the eigen solve is the costliest part here.
+      if (!out.valid) {
+        out.normal = out.view_dir;
+        continue;
+      }
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+      es.computeDirect(out.cov_m2);
+      Eigen::Vector3d normal = es.eigenvectors().col(0);
+      if (normal.dot(out.view_dir) < 0) normal = -normal;
+      out.normal = normal;
     }
   }
 }

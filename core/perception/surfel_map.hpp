@@ -53,11 +53,15 @@ struct SurfelMapParams {
   double covariance_floor_m2 = 1e-6;
 };
 
-// Colour in L-alpha-beta from 8-bit r, g, b (see the file comment).
-inline Eigen::Vector3d rgb_to_lab(std::uint8_t r8, std::uint8_t g8, std::uint8_t b8) {
-  const double r = r8 / 255.0, g = g8 / 255.0, b = b8 / 255.0;
+// Colour in L-alpha-beta from r, g, b in [0, 1] (see the file comment).
+inline Eigen::Vector3d unit_rgb_to_lab(double r, double g, double b) {
   const double mx = std::max(r, std::max(g, b)), mn = std::min(r, std::min(g, b));
   return {0.5 * (mx + mn), 0.5 * (2.0 * r - g - b), 0.8660254037844386 * (g - b)};
+}
+
+// Colour in L-alpha-beta from 8-bit r, g, b.
+inline Eigen::Vector3d rgb_to_lab(std::uint8_t r8, std::uint8_t g8, std::uint8_t b8) {
+  return unit_rgb_to_lab(r8 / 255.0, g8 / 255.0, b8 / 255.0);
 }
 
 // Unit vector of view direction index 0..5 (+x, -x, +y, -y, +z, -z).
@@ -71,6 +75,16 @@ struct SurfelStats {
   Eigen::Matrix<double, 6, 6> sum_sq = Eigen::Matrix<double, 6, 6>::Zero();
   // Sum of unit vectors from the points toward the sensor: orients the normal.
   Eigen::Vector3d view_sum = Eigen::Vector3d::Zero();
+};
+
+// Sums of the points inserted directly at a surfel's own level (SurfelMap internal):
+// the upper triangle flat, column by column, which halves the per-point memory traffic
+// against SurfelStats' full 6x6 matrix.
+struct SurfelPointSums {
+  double count = 0;
+  double sum[6] = {};
+  double sum_sq[21] = {};
+  double view_sum[3] = {};
 };
 
 // A finalised surfel (valid only when count >= min_points).
@@ -164,9 +178,13 @@ class SurfelMap {
 
   SurfelMapParams params_;
   std::vector<double> level_resolution_m_;
+  std::vector<double> level_inv_resolution_;
+  // A point at depth d goes to level >= l + 1 iff d^2 > level_depth2_[l].
+  std::vector<double> level_depth2_;
   std::vector<SurfelNode> nodes_;
-  std::vector<SurfelStats> direct_;  // points inserted at the surfel's own level
-  std::vector<SurfelStats> total_;   // direct + all descendants (after finalize)
+  std::vector<Eigen::Vector3d> node_centres_;  // parallel to nodes_ [m]
+  std::vector<SurfelPointSums> direct_;        // points inserted at the surfel's own level
+  std::vector<SurfelStats> total_;             // direct + all descendants (after finalize)
   std::vector<Surfel> surfels_;
   std::vector<std::vector<int>> level_nodes_;
   // Open-addressing hash table: packed key -> node index.
