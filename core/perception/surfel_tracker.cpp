@@ -54,6 +54,7 @@ SurfelTrackResult SurfelTracker::track(const RgbdFrame& frame,
                                        const Eigen::Isometry3d& T_camera_object_guess) {
   SurfelInsertOptions options;
   options.crop = true;
+  options.min_pixels_per_voxel_edge = params_.min_pixels_per_voxel_edge;
   options.T_box_map = T_camera_object_guess.inverse();
   options.box_min_m = model_min_m_ - Eigen::Vector3d::Constant(params_.crop_margin_m);
   options.box_max_m = model_max_m_ + Eigen::Vector3d::Constant(params_.crop_margin_m);
@@ -115,53 +116,57 @@ void SurfelTracker::associate(const SurfelMap& scene, const Eigen::Isometry3d& T
   }
 }
 
-void SurfelTracker::compute_colour_terms(const SurfelMap& scene) {
-  colour_terms_.resize(associations_.size());
-  if (!params_.colour_in_likelihood) return;
+void SurfelTracker::compute_terms(const SurfelMap& scene, const Eigen::Isometry3d& T_object_camera) {
+  const Eigen::Matrix3d R = T_object_camera.linear();
+  terms_.resize(associations_.size());
   for (std::size_t i = 0; i < associations_.size(); ++i) {
     const Surfel& ss = scene.surfels()[associations_[i].scene];
     const Surfel& sm = model_.surfels()[associations_[i].model];
-    ColourTerm& ct = colour_terms_[i];
-    const Eigen::Matrix3d Scc =
-        sm.colour_cov + ss.colour_cov + params_.colour_variance_floor * Eigen::Matrix3d::Identity();
-    ct.colour_cov_inv = Scc.inverse();
-    ct.colour_residual = sm.colour - ss.colour;
-    ct.mahalanobis2 = ct.colour_residual.dot(ct.colour_cov_inv * ct.colour_residual);
-    ct.log_det = std::log(Scc.determinant());
+    MatchTerm& mt = terms_[i];
+    Eigen::Matrix3d S = sm.cov_m2 + R * ss.cov_m2 * R.transpose();
+    mt.target = sm.mean_m;
+    mt.colour_m2 = 0;
+    double colour_log_det = 0;
+    if (params_.colour_in_likelihood) {
+      // 6-D Mahalanobis distance split by the Schur complement: the position residual
+      // conditioned on the colour residual, plus the (pose-independent) colour term.
+      const Eigen::Matrix3d Scc =
+          sm.colour_cov + ss.colour_cov + params_.colour_variance_floor * Eigen::Matrix3d::Identity();
+      const Eigen::Matrix3d Scc_inv = Scc.inverse();
+      const Eigen::Vector3d colour_residual = sm.colour - ss.colour;
+      const Eigen::Matrix3d Spc = sm.cross_cov + R * ss.cross_cov;
+      const Eigen::Matrix3d K = Spc * Scc_inv;
+      mt.target.noalias() -= K * colour_residual;
+      S.noalias() -= K * Spc.transpose();
+      mt.colour_m2 = colour_residual.dot(Scc_inv * colour_residual);
+      colour_log_det = std::log(Scc.determinant());
+    }
+    const double det = S.determinant();
+    mt.ok = det > 0;  // degenerate pairs cannot happen with the covariance floors
+    if (!mt.ok) continue;
+    mt.W = S.inverse();
+    mt.log_det = std::log(det) + colour_log_det;
   }
 }
 
 double SurfelTracker::accumulate(const SurfelMap& scene, const Eigen::Isometry3d& T_object_camera,
                                  bool with_derivatives, Eigen::Matrix<double, 6, 6>& H,
                                  Eigen::Matrix<double, 6, 1>& g, double* log_likelihood) {
-  const Eigen::Matrix3d R = T_object_camera.linear();
   H.setZero();
   g.setZero();
   double cost = 0, ll = 0;
   const double k = params_.huber_mahalanobis;
-  for (const Association& a : associations_) {
-    const Surfel& ss = scene.surfels()[a.scene];
-    const Surfel& sm = model_.surfels()[a.model];
-    const Eigen::Vector3d q = T_object_camera * ss.mean_m;
-    Eigen::Vector3d d = sm.mean_m - q;
-    Eigen::Matrix3d S = sm.cov_m2 + R * ss.cov_m2 * R.transpose();
-    double colour_m2 = 0, colour_logdet = 0;
-    if (params_.colour_in_likelihood) {
-      // 6-D Mahalanobis distance split by the Schur complement: the position residual
-      // conditioned on the colour residual, plus the (pose-independent) colour term.
-      const ColourTerm& ct = colour_terms_[&a - associations_.data()];
-      const Eigen::Matrix3d Spc = sm.cross_cov + R * ss.cross_cov;
-      const Eigen::Matrix3d K = Spc * ct.colour_cov_inv;
-      d.noalias() -= K * ct.colour_residual;
-      S.noalias() -= K * Spc.transpose();
-      colour_m2 = ct.mahalanobis2;
-      colour_logdet = ct.log_det;
-    }
-    const double det = S.determinant();
-    if (!(det > 0)) continue;  // degenerate pair (cannot happen with the covariance floors)
-    const Eigen::Matrix3d W = S.inverse();
-    const Eigen::Vector3d Wd = W * d;
-    const double m2 = d.dot(Wd) + colour_m2;
+  const double log_norm = (params_.colour_in_likelihood ? 6 : 3) * 0.9189385332046727;
+  Eigen::Matrix3d H_tt = Eigen::Matrix3d::Zero(), H_tr = Eigen::Matrix3d::Zero(),
+                  H_rr = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d g_t = Eigen::Vector3d::Zero(), g_r = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < associations_.size(); ++i) {
+    const MatchTerm& mt = terms_[i];
+    if (!mt.ok) continue;
+    const Eigen::Vector3d q = T_object_camera * scene.surfels()[associations_[i].scene].mean_m;
+    const Eigen::Vector3d d = mt.target - q;
+    const Eigen::Vector3d Wd = mt.W * d;
+    const double m2 = d.dot(Wd) + mt.colour_m2;
     // Huber: quadratic up to k, linear beyond (weight k / m).
     double w = 1.0, c = 0.5 * m2;
     if (k > 0 && m2 > k * k) {
@@ -170,18 +175,25 @@ double SurfelTracker::accumulate(const SurfelMap& scene, const Eigen::Isometry3d
       c = k * m - 0.5 * k * k;
     }
     cost += c;
-    if (log_likelihood) {
-      const int dims = params_.colour_in_likelihood ? 6 : 3;
-      ll += -0.5 * m2 - 0.5 * (std::log(det) + colour_logdet) - dims * 0.9189385332046727;
-    }
+    if (log_likelihood) ll += -0.5 * m2 - 0.5 * mt.log_det - log_norm;
     if (!with_derivatives) continue;
-    // d(xi) = mu_m - exp(xi) q  =>  J = [-I, [q]x]
-    Eigen::Matrix<double, 3, 6> J;
-    J.leftCols<3>() = -Eigen::Matrix3d::Identity();
-    J.rightCols<3>() = skew(q);
-    const Eigen::Matrix<double, 6, 3> JtW = J.transpose() * W;
-    H.noalias() += w * JtW * J;
-    g.noalias() += w * JtW * d;
+    // d(xi) = mu_m - exp(xi) q  =>  J = [-I, [q]x]; J^T W J and J^T W d by blocks
+    // ([q]x^T = -[q]x).
+    const Eigen::Matrix3d Q = skew(q);
+    const Eigen::Matrix3d WQ = mt.W * Q;
+    H_tt.noalias() += w * mt.W;
+    H_tr.noalias() -= w * WQ;
+    H_rr.noalias() -= w * (Q * WQ);
+    g_t.noalias() -= w * Wd;
+    g_r.noalias() -= w * (Q * Wd);
+  }
+  if (with_derivatives) {
+    H.topLeftCorner<3, 3>() = H_tt;
+    H.topRightCorner<3, 3>() = H_tr;
+    H.bottomLeftCorner<3, 3>() = H_tr.transpose();
+    H.bottomRightCorner<3, 3>() = H_rr;
+    g.head<3>() = g_t;
+    g.tail<3>() = g_r;
   }
   if (log_likelihood) *log_likelihood = ll;
   return cost;
@@ -205,17 +217,20 @@ SurfelTrackResult SurfelTracker::align(const SurfelMap& scene,
   int associated_level = -1;
   const Eigen::Vector3d centre = 0.5 * (model_min_m_ + model_max_m_);
   const double reassociate_m = 0.1 * params_.scene_map.min_resolution_m;
-  for (int it = 0; it < total && ok; ++it) {
-    const bool newton = it >= params_.lm_iterations;
-    const int min_level = newton ? 0 : std::max(0, params_.coarse_start_level - it);
+  // Associations and their terms at the levels from min_level for the pose T.
+  const auto update_associations = [&](int min_level) {
     const Eigen::Isometry3d moved = T_associated.inverse() * T;
     if (associated_level != min_level || (moved * centre - centre).norm() > reassociate_m ||
         Eigen::AngleAxisd(moved.linear()).angle() * 1.0 /* m lever arm */ > reassociate_m) {
       associate(scene, T, min_level);
-      compute_colour_terms(scene);
+      compute_terms(scene, T);
       T_associated = T;
       associated_level = min_level;
     }
+  };
+  for (int it = 0; it < total && ok; ++it) {
+    const bool newton = it >= params_.lm_iterations;
+    update_associations(newton ? 0 : std::max(0, params_.coarse_start_level - it));
     if (static_cast<int>(associations_.size()) < 6) {
       ok = false;
       break;
@@ -256,8 +271,8 @@ SurfelTrackResult SurfelTracker::align(const SurfelMap& scene,
       it = params_.lm_iterations - 1;  // LM converged: continue with the Newton steps
     }
   }
-  associate(scene, T, 0);
-  compute_colour_terms(scene);
+  // The result's associations, likelihood and covariance at the final pose (all levels).
+  update_associations(0);
   double ll = 0;
   accumulate(scene, T, true, H, g, &ll);
   result.iterations = iterations;

@@ -3,12 +3,15 @@
 // (Stückler & Behnke, section V.B.3).
 //
 // Per frame: a scene map of the points inside the model's bounding box (plus a margin)
-// around the predicted pose; associations from scene surfels to model surfels by octree
+// around the predicted pose, subsampled where a voxel spans many pixels (640x480);
+// associations from scene surfels to model surfels by octree
 // look-ups at each scene surfel's own resolution, finest first (a scene node is skipped
 // when one of its descendants is already associated), gated by view direction and
 // colour; the pose maximising the matching likelihood of eq. (4)-(5),
 //   prod N(mu_m - T mu_s; 0, Sigma_m + R Sigma_s R^T)   (position part of the surfels),
 // by Levenberg-Marquardt and then undamped Gauss-Newton ("Newton") steps on SE(3).
+// Associations and their covariances are re-evaluated when the pose has moved by more
+// than a tenth of the finest voxel (or 1.25 mrad) since the last association.
 // There is no pose prior: in particular pitch is not damped (it carries the lift signal).
 //
 // Not thread-safe; one tracker per camera. The scene map and association buffers are
@@ -39,6 +42,8 @@ struct SurfelTrackerParams {
   double lm_lambda_init = 1e-4;
   double convergence_step = 1e-6;  // stop when |translation step| [m] + |rotation step| [rad] is below
   double crop_margin_m = 0.15;     // scene points kept within the model's box grown by this
+  // Scene map subsampling (SurfelInsertOptions::min_pixels_per_voxel_edge; 0 = every pixel).
+  double min_pixels_per_voxel_edge = 8.0;
   // Eq. (5) over the full 6-D surfels (the paper's joint shape-colour distribution):
   // the colour difference, through the position-colour covariance, shifts where a
   // surfel's position is expected (texture edges constrain in-plane motion). The pose
@@ -109,18 +114,22 @@ class SurfelTracker {
   const std::vector<Association>& associations() const { return associations_; }
 
  private:
-  // Pose-independent parts of an association's colour term, computed when associated.
-  struct ColourTerm {
-    Eigen::Matrix3d colour_cov_inv;   // (Sigma_cc,m + Sigma_cc,s + floor)^-1
-    Eigen::Vector3d colour_residual;  // mu_c,m - mu_c,s
-    double mahalanobis2 = 0;
-    double log_det = 0;
+  // An association's matching term, evaluated when associating (pose T_a): the
+  // covariance Sigma_m + R_a Sigma_s R_a^T conditioned on the colour residual and its
+  // inverse. Between re-associations the rotation moves by less than
+  // reassociate_rad, so only the residual is re-evaluated per iteration.
+  struct MatchTerm {
+    Eigen::Matrix3d W = Eigen::Matrix3d::Zero();       // inverse conditioned position covariance
+    Eigen::Vector3d target = Eigen::Vector3d::Zero();  // mu_m minus the colour-conditioned shift
+    double colour_m2 = 0;                              // pose-independent colour Mahalanobis distance^2
+    double log_det = 0;                                // of the 6-D (or 3-D) covariance
+    bool ok = false;                                   // false for a degenerate covariance (skipped)
   };
 
   void associate(const SurfelMap& scene, const Eigen::Isometry3d& T_object_camera, int min_level);
-  void compute_colour_terms(const SurfelMap& scene);
-  // Normal equations of the current associations at T; returns the negative
-  // log-likelihood without the constant and log-determinant terms (sum of 0.5 d^T W d).
+  void compute_terms(const SurfelMap& scene, const Eigen::Isometry3d& T_object_camera);
+  // Normal equations of the current associations at T; returns the robust cost (sum of
+  // 0.5 d^T W d, Huber beyond huber_mahalanobis) without the log-determinant terms.
   double accumulate(const SurfelMap& scene, const Eigen::Isometry3d& T_object_camera, bool with_derivatives,
                     Eigen::Matrix<double, 6, 6>& H, Eigen::Matrix<double, 6, 1>& g, double* log_likelihood);
 
@@ -129,7 +138,7 @@ class SurfelTracker {
   SurfelMap scene_;
   Eigen::Vector3d model_min_m_, model_max_m_;
   std::vector<Association> associations_;
-  std::vector<ColourTerm> colour_terms_;  // parallel to associations_
+  std::vector<MatchTerm> terms_;          // parallel to associations_
   std::vector<unsigned char> node_flag_;  // per scene node: 1 associated, 2 descendant associated
 };
 
