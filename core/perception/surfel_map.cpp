@@ -372,7 +372,7 @@ void SurfelMap::finalize() {
       out.view_dir =
           st.view_sum.norm() > 0 ? Eigen::Vector3d(st.view_sum.normalized()) : view_direction_axis(d);
       // Normals only where they are used: the eigen solve is the costliest part here.
-      if (!out.valid) {
+      if (!out.valid || !params_.compute_normals) {
         out.normal = out.view_dir;
         continue;
       }

@@ -51,6 +51,9 @@ struct SurfelMapParams {
   // Isotropic variance added to every finalised position covariance: keeps the matching
   // covariance of perfectly flat or noise-free surfels invertible [m^2].
   double covariance_floor_m2 = 1e-6;
+  // Surfel normals (an eigen solve per valid surfel); false leaves normal = view_dir.
+  // Scene maps for tracking need none: association gates on view directions.
+  bool compute_normals = true;
 };
 
 // Colour in L-alpha-beta from r, g, b in [0, 1] (see the file comment).

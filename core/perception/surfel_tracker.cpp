@@ -39,7 +39,11 @@ Eigen::Isometry3d se3_exp(const Eigen::Matrix<double, 6, 1>& xi) {
 }  // namespace
 
 SurfelTracker::SurfelTracker(const SurfelMap& model, const SurfelTrackerParams& params)
-    : model_(model), params_(params), scene_(params.scene_map) {
+    : model_(model), params_(params), scene_([&] {
+        SurfelMapParams p = params.scene_map;
+        p.compute_normals = false;
+        return p;
+      }()) {
   if (std::abs(model.params().min_resolution_m - params.scene_map.min_resolution_m) > 1e-12 ||
       model.params().num_levels != params.scene_map.num_levels)
     throw std::invalid_argument(

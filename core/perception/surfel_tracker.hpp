@@ -28,7 +28,8 @@
 namespace cocarry {
 
 struct SurfelTrackerParams {
-  // Scene map: min_resolution_m and num_levels must equal the model's. Surfels count
+  // Scene map: min_resolution_m and num_levels must equal the model's; its normals are
+  // never computed (compute_normals is ignored: association needs none). Surfels count
   // from 3 points (not the authors' 10): at 160x120 most 5 cm voxels hold fewer than 10
   // points, and the extra fine associations halve the yaw error on rendered frames
   // (the covariance floor keeps such surfels' covariances invertible).
