@@ -1,6 +1,7 @@
 #include "core/perception/surfel_tracker.hpp"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -52,6 +53,16 @@ SurfelTracker::SurfelTracker(const SurfelMap& model, const SurfelTrackerParams& 
         std::to_string(model.params().min_resolution_m) + " m x " +
         std::to_string(model.params().num_levels));
   model_.bounds(model_min_m_, model_max_m_);
+  node_candidates_.reserve(model_.nodes().size() + 1);
+  for (const SurfelNode& node : model_.nodes()) {
+    node_candidates_.push_back(static_cast<int>(candidates_.size()));
+    for (const int t : node.surfels) {
+      if (t < 0 || !model_.surfels()[t].valid) continue;
+      const Surfel& sm = model_.surfels()[t];
+      candidates_.push_back({sm.mean_m, sm.view_dir, sm.colour, t});
+    }
+  }
+  node_candidates_.push_back(static_cast<int>(candidates_.size()));
 }
 
 SurfelTrackResult SurfelTracker::track(const RgbdFrame& frame,
@@ -73,40 +84,43 @@ void SurfelTracker::associate(const SurfelMap& scene, const Eigen::Isometry3d& T
   associations_.clear();
   node_flag_.assign(scene.nodes().size(), 0);
   const Eigen::Matrix3d R = T_object_camera.linear();
-  const auto& ms = model_.surfels();
-  const auto& mn = model_.nodes();
+  const auto& scene_surfels = scene.surfels();
   for (int level = std::max(0, min_level); level < scene.num_levels(); ++level) {
-    const double res = scene.resolution_m(level);
+    const double res = scene.resolution_m(level), inv_res = 1.0 / res;
     const double max_d2 = params_.search_radius_factor * params_.search_radius_factor * res * res;
     for (const int n : scene.level_nodes(level)) {
       const SurfelNode& node = scene.nodes()[n];
       if (node_flag_[n] == 0 || !params_.skip_associated_parents) {
         for (const int s : node.surfels) {
           if (s < 0) continue;
-          const Surfel& ss = scene.surfels()[s];
+          const Surfel& ss = scene_surfels[s];
           if (!ss.valid) continue;
           const Eigen::Vector3d q = T_object_camera * ss.mean_m;
           const Eigen::Vector3d view = R * ss.view_dir;
           // The 2x2x2 voxels whose centres surround q contain the nearest model means.
-          const Eigen::Vector3d g = q / res - Eigen::Vector3d::Constant(0.5);
+          const Eigen::Vector3d g = q * inv_res - Eigen::Vector3d::Constant(0.5);
           const Eigen::Vector3i base(static_cast<int>(std::floor(g.x())), static_cast<int>(std::floor(g.y())),
                                      static_cast<int>(std::floor(g.z())));
+          NodeCache& cache = node_cache_[s];
+          if (cache.base != base) {
+            cache.base = base;
+            for (int c = 0; c < 8; ++c)
+              cache.nodes[c] = model_.find_node(
+                  level, Eigen::Vector3i(base + Eigen::Vector3i(c & 1, (c >> 1) & 1, (c >> 2) & 1)));
+          }
           int best = -1;
           double best_d2 = max_d2;
-          for (int c = 0; c < 8; ++c) {
-            const Eigen::Vector3i key = base + Eigen::Vector3i(c & 1, (c >> 1) & 1, (c >> 2) & 1);
-            const int m = model_.find_node(level, key);
+          for (const int m : cache.nodes) {
             if (m < 0) continue;
-            for (const int t : mn[m].surfels) {
-              if (t < 0) continue;
-              const Surfel& sm = ms[t];
-              if (!sm.valid || sm.view_dir.dot(view) < params_.min_view_dot) continue;
+            for (int j = node_candidates_[m]; j < node_candidates_[m + 1]; ++j) {
+              const Candidate& sm = candidates_[j];
+              if (sm.view_dir.dot(view) < params_.min_view_dot) continue;
               if (std::abs(sm.colour[0] - ss.colour[0]) > params_.max_delta_l ||
                   std::abs(sm.colour[1] - ss.colour[1]) > params_.max_delta_alpha ||
                   std::abs(sm.colour[2] - ss.colour[2]) > params_.max_delta_beta)
                 continue;
               const double d2 = (sm.mean_m - q).squaredNorm();
-              if (d2 < best_d2) best_d2 = d2, best = t;
+              if (d2 < best_d2) best_d2 = d2, best = sm.surfel;
             }
           }
           if (best >= 0) {
@@ -208,6 +222,8 @@ SurfelTrackResult SurfelTracker::align(const SurfelMap& scene,
   SurfelTrackResult result;
   result.scene_surfels = scene.num_valid_surfels();
   const Eigen::Isometry3d T_guess = T_camera_object_guess.inverse();  // object <- camera
+  constexpr int kNoKey = std::numeric_limits<int>::min();
+  node_cache_.assign(scene.surfels().size(), NodeCache{Eigen::Vector3i::Constant(kNoKey), {}});
   Eigen::Isometry3d T = T_guess;
   Eigen::Matrix<double, 6, 6> H;
   Eigen::Matrix<double, 6, 1> g;

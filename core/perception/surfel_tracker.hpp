@@ -17,6 +17,7 @@
 // Not thread-safe; one tracker per camera. The scene map and association buffers are
 // reused frame to frame.
 
+#include <array>
 #include <vector>
 
 #include <Eigen/Core>
@@ -139,7 +140,22 @@ class SurfelTracker {
   SurfelMap scene_;
   Eigen::Vector3d model_min_m_, model_max_m_;
   std::vector<Association> associations_;
-  std::vector<MatchTerm> terms_;          // parallel to associations_
+  std::vector<MatchTerm> terms_;  // parallel to associations_
+  // The model's valid surfels, compact and grouped by node, for the association loop:
+  // node n's are candidates_[node_candidates_[n] .. node_candidates_[n + 1]).
+  struct Candidate {
+    Eigen::Vector3d mean_m, view_dir, colour;
+    int surfel;
+  };
+  std::vector<Candidate> candidates_;
+  std::vector<int> node_candidates_;
+  // Per scene surfel: the model nodes of the 2x2x2 voxels last looked up, while the pose
+  // moves too little to change them (most iterations), no hash look-ups.
+  struct NodeCache {
+    Eigen::Vector3i base;
+    std::array<int, 8> nodes;
+  };
+  std::vector<NodeCache> node_cache_;
   std::vector<unsigned char> node_flag_;  // per scene node: 1 associated, 2 descendant associated
 };
 
