@@ -144,7 +144,7 @@ void SurfelTracker::compute_terms(const SurfelMap& scene, const Eigen::Isometry3
     Eigen::Matrix3d S = sm.cov_m2 + R * ss.cov_m2 * R.transpose();
     mt.target = sm.mean_m;
     mt.colour_m2 = 0;
-    double colour_log_det = 0;
+    double colour_det = 1;
     if (params_.colour_in_likelihood) {
       // 6-D Mahalanobis distance split by the Schur complement: the position residual
       // conditioned on the colour residual, plus the (pose-independent) colour term.
@@ -157,13 +157,13 @@ void SurfelTracker::compute_terms(const SurfelMap& scene, const Eigen::Isometry3
       mt.target.noalias() -= K * colour_residual;
       S.noalias() -= K * Spc.transpose();
       mt.colour_m2 = colour_residual.dot(Scc_inv * colour_residual);
-      colour_log_det = std::log(Scc.determinant());
+      colour_det = Scc.determinant();
     }
     const double det = S.determinant();
     mt.ok = det > 0;  // degenerate pairs cannot happen with the covariance floors
     if (!mt.ok) continue;
     mt.W = S.inverse();
-    mt.log_det = std::log(det) + colour_log_det;
+    mt.det = det * colour_det;
   }
 }
 
@@ -193,7 +193,7 @@ double SurfelTracker::accumulate(const SurfelMap& scene, const Eigen::Isometry3d
       c = k * m - 0.5 * k * k;
     }
     cost += c;
-    if (log_likelihood) ll += -0.5 * m2 - 0.5 * mt.log_det - log_norm;
+    if (log_likelihood) ll += -0.5 * m2 - 0.5 * std::log(mt.det) - log_norm;
     if (!with_derivatives) continue;
     // d(xi) = mu_m - exp(xi) q  =>  J = [-I, [q]x]; J^T W J and J^T W d by blocks
     // ([q]x^T = -[q]x).
@@ -236,7 +236,7 @@ SurfelTrackResult SurfelTracker::align(const SurfelMap& scene,
   Eigen::Isometry3d T_associated = T;
   int associated_level = -1;
   const Eigen::Vector3d centre = 0.5 * (model_min_m_ + model_max_m_);
-  const double reassociate_m = 0.1 * params_.scene_map.min_resolution_m;
+  const double reassociate_m = params_.reassociate_voxel_fraction * params_.scene_map.min_resolution_m;
   // Associations and their terms at the levels from min_level for the pose T.
   const auto update_associations = [&](int min_level) {
     const Eigen::Isometry3d moved = T_associated.inverse() * T;

@@ -11,7 +11,8 @@
 //   prod N(mu_m - T mu_s; 0, Sigma_m + R Sigma_s R^T)   (position part of the surfels),
 // by Levenberg-Marquardt and then undamped Gauss-Newton ("Newton") steps on SE(3).
 // Associations and their covariances are re-evaluated when the pose has moved by more
-// than a tenth of the finest voxel (or 1.25 mrad) since the last association.
+// than a tenth of the finest voxel (or 1.25 mrad) since the last association
+// (reassociate_voxel_fraction).
 // There is no pose prior: in particular pitch is not damped (it carries the lift signal).
 //
 // Not thread-safe; one tracker per camera. The scene map and association buffers are
@@ -42,6 +43,10 @@ struct SurfelTrackerParams {
   int lm_iterations = 20;     // at most, Levenberg-Marquardt
   int newton_iterations = 5;  // at most, undamped steps afterwards
   double lm_lambda_init = 1e-4;
+  // Re-associate (and re-evaluate the match covariances) once the pose has moved by more
+  // than this fraction of the finest voxel edge (model centre displacement, or rotation
+  // times 1 m) since the last association.
+  double reassociate_voxel_fraction = 0.1;
   double convergence_step = 1e-6;  // stop when |translation step| [m] + |rotation step| [rad] is below
   double crop_margin_m = 0.15;     // scene points kept within the model's box grown by this
   // Scene map subsampling (SurfelInsertOptions::min_pixels_per_voxel_edge; 0 = every pixel).
@@ -124,8 +129,8 @@ class SurfelTracker {
     Eigen::Matrix3d W = Eigen::Matrix3d::Zero();       // inverse conditioned position covariance
     Eigen::Vector3d target = Eigen::Vector3d::Zero();  // mu_m minus the colour-conditioned shift
     double colour_m2 = 0;                              // pose-independent colour Mahalanobis distance^2
-    double log_det = 0;                                // of the 6-D (or 3-D) covariance
-    bool ok = false;                                   // false for a degenerate covariance (skipped)
+    double det = 1;   // of the 6-D (or 3-D) covariance (its log only for the result)
+    bool ok = false;  // false for a degenerate covariance (skipped)
   };
 
   void associate(const SurfelMap& scene, const Eigen::Isometry3d& T_object_camera, int min_level);
