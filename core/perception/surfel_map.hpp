@@ -21,7 +21,8 @@
 //
 // Normals: the smallest-eigenvalue eigenvector of the surfel's own position covariance
 // (the authors also pool the 26 neighbour voxels), flipped toward the mean direction to
-// the sensor(s) that saw the surfel's points.
+// the sensor(s) that saw the surfel's points; computed for valid surfels only, and only when
+// SurfelMapParams::compute_normals (tracking scene maps skip them).
 //
 // Memory: nodes, surfel accumulators and the hash table are pooled; clear() keeps their
 // capacity, so rebuilding a map of similar size every frame does not allocate. A pixel
