@@ -55,9 +55,19 @@ class CarryService::Observer final : public sim::TrialObserver {
   void on_telemetry(const sim::TrialTelemetry& telemetry) override {
     if (!live_) return;
     std::string text = telemetry_json(telemetry, id_).dump();
-    service_.publish_("telemetry", text);
-    std::lock_guard lock(service_.telemetry_mutex_);
-    service_.telemetry_ = std::move(text);
+    // The frame is stored before the telemetry announcing it is published: a client that
+    // fetches GET /api/camera/rgb.png on the announcement must find it.
+    {
+      std::lock_guard lock(service_.telemetry_mutex_);
+      service_.telemetry_ = text;
+      store_frame(telemetry);
+    }
+    service_.publish_("telemetry", std::move(text));
+  }
+
+ private:
+  // Called with the service's telemetry_mutex_ held.
+  void store_frame(const sim::TrialTelemetry& telemetry) {
     if (telemetry.frame != nullptr && telemetry.frame->stamp_s != last_frame_stamp_s_) {
       last_frame_stamp_s_ = telemetry.frame->stamp_s;
       // assign() reuses the buffers' capacity after the first frame.
@@ -76,7 +86,6 @@ class CarryService::Observer final : public sim::TrialObserver {
     }
   }
 
- private:
   CarryService& service_;
   std::int64_t id_;
   std::shared_ptr<std::atomic<bool>> cancel_;
