@@ -266,12 +266,6 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
   const Eigen::Matrix3d A = T_box_camera.linear();
   const Eigen::Vector3d t_box = T_box_camera.translation();
   const Eigen::Vector3d ray_step_u = ifx * A.col(0);
-  // Used pixels across a level's voxel at depth z: edge_pixels[level] / z.
-  std::array<double, 12> edge_pixels{};
-  const bool adaptive = options.min_pixels_per_voxel_edge > 0;
-  if (adaptive)
-    for (int l = 0; l < params_.num_levels; ++l)
-      edge_pixels[l] = level_resolution_m_[l] * std::min(K.fx, K.fy) / options.min_pixels_per_voxel_edge;
   for (int v = v0; v <= v1; v += stride) {
     std::uint64_t left_key = kEmptyKey;
     int left_node = -1;
@@ -284,18 +278,13 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
       if (!(z >= zf_lo && z <= zf_hi)) continue;
       const int i = v * w + u;
       if (options.mask && options.mask[i] == 0) continue;
-      const int level = finest_level_for_depth(z);
-      if (adaptive) {
-        const double n = edge_pixels[level] / z;
-        const int mask = n >= 8 ? 7 : n >= 4 ? 3 : n >= 2 ? 1 : 0;
-        if ((u | v) & mask) continue;
-      }
       if (options.crop) {
         const Eigen::Vector3d p_b = z * (ray_base + u * ray_step_u) + t_box;
         if ((p_b.array() < options.box_min_m.array()).any() ||
             (p_b.array() > options.box_max_m.array()).any())
           continue;
       }
+      const int level = finest_level_for_depth(z);
       const Eigen::Vector3d p_c((u - K.cx) * ifx * z, ray_y * z, z);
       const Eigen::Vector3d p = R * p_c + origin;
       const Eigen::Vector3i key = key_of(level, p);

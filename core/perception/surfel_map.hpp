@@ -122,13 +122,6 @@ struct SurfelInsertOptions {
   Eigen::Vector3d box_min_m = Eigen::Vector3d::Zero();  // box bounds in the box frame
   Eigen::Vector3d box_max_m = Eigen::Vector3d::Zero();
   int pixel_stride = 1;  // use every n-th pixel in both directions (1 = all)
-  // Depth-adaptive subsampling (0 = off): a pixel at depth z is used only when u and v
-  // are multiples of s, the largest power of two (at most 8) such that its finest voxel
-  // (edge r at that depth) still spans r fx / (s z) >= this many used pixels along each
-  // image axis. High-resolution images then put about as many points into a voxel as
-  // needed for its statistics, not hundreds; at 160x120 (voxels of a few pixels) it
-  // changes nothing.
-  double min_pixels_per_voxel_edge = 0;
 };
 
 class SurfelMap {

@@ -69,7 +69,7 @@ SurfelTrackResult SurfelTracker::track(const RgbdFrame& frame,
                                        const Eigen::Isometry3d& T_camera_object_guess) {
   SurfelInsertOptions options;
   options.crop = true;
-  options.min_pixels_per_voxel_edge = params_.min_pixels_per_voxel_edge;
+  options.pixel_stride = scene_pixel_stride(frame.intrinsics, T_camera_object_guess);
   options.T_box_map = T_camera_object_guess.inverse();
   options.box_min_m = model_min_m_ - Eigen::Vector3d::Constant(params_.crop_margin_m);
   options.box_max_m = model_max_m_ + Eigen::Vector3d::Constant(params_.crop_margin_m);
@@ -77,6 +77,24 @@ SurfelTrackResult SurfelTracker::track(const RgbdFrame& frame,
   scene_.add_frame(frame, Eigen::Isometry3d::Identity(), options);
   scene_.finalize();
   return align(scene_, T_camera_object_guess);
+}
+
+int SurfelTracker::scene_pixel_stride(const CameraIntrinsics& K,
+                                      const Eigen::Isometry3d& T_camera_object_guess) const {
+  if (!(params_.min_pixels_per_voxel_edge > 0)) return 1;
+  double nearest_m = 1e300;
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d corner((c & 1) ? model_max_m_.x() : model_min_m_.x(),
+                                 (c & 2) ? model_max_m_.y() : model_min_m_.y(),
+                                 (c & 4) ? model_max_m_.z() : model_min_m_.z());
+    nearest_m = std::min(nearest_m, (T_camera_object_guess * corner).z());
+  }
+  const double d = std::max(nearest_m, params_.scene_map.min_depth_m);
+  // Pixels across the finest voxel at depth d.
+  const double pixels = scene_.resolution_m(scene_.finest_level_for_depth(d)) * std::min(K.fx, K.fy) / d;
+  int stride = 1;
+  while (stride < 8 && pixels / (2 * stride) >= params_.min_pixels_per_voxel_edge) stride *= 2;
+  return stride;
 }
 
 void SurfelTracker::associate(const SurfelMap& scene, const Eigen::Isometry3d& T_object_camera,

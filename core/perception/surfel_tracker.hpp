@@ -3,7 +3,7 @@
 // (Stückler & Behnke, section V.B.3).
 //
 // Per frame: a scene map of the points inside the model's bounding box (plus a margin)
-// around the predicted pose, subsampled where a voxel spans many pixels (640x480);
+// around the predicted pose, every second pixel where voxels span many (640x480);
 // associations from scene surfels to model surfels by octree
 // look-ups at each scene surfel's own resolution, finest first (a scene node is skipped
 // when one of its descendants is already associated), gated by view direction and
@@ -49,8 +49,12 @@ struct SurfelTrackerParams {
   double reassociate_voxel_fraction = 0.1;
   double convergence_step = 1e-6;  // stop when |translation step| [m] + |rotation step| [rad] is below
   double crop_margin_m = 0.15;     // scene points kept within the model's box grown by this
-  // Scene map subsampling (SurfelInsertOptions::min_pixels_per_voxel_edge; 0 = every pixel).
-  double min_pixels_per_voxel_edge = 8.0;
+  // Scene map pixel stride (0 = every pixel): the largest power of two, at most 8, such
+  // that a finest voxel at the nearest depth of the model's box around the guess still
+  // spans this many used pixels along each image axis. One stride for the whole frame
+  // keeps every surfel's points an unweighted sample (a per-pixel stride would reweight
+  // voxels across depth edges). At 160x120 it is 1; at 640x480 and 1 m it is 2.
+  double min_pixels_per_voxel_edge = 4.0;
   // Eq. (5) over the full 6-D surfels (the paper's joint shape-colour distribution):
   // the colour difference, through the position-colour covariance, shifts where a
   // surfel's position is expected (texture edges constrain in-plane motion). The pose
@@ -109,6 +113,10 @@ class SurfelTracker {
 
   // Registers an already finalised scene map (camera frame) to the model.
   SurfelTrackResult align(const SurfelMap& scene, const Eigen::Isometry3d& T_camera_object_guess);
+
+  // The scene map's pixel stride for a frame from a camera with intrinsics K
+  // (min_pixels_per_voxel_edge).
+  int scene_pixel_stride(const CameraIntrinsics& K, const Eigen::Isometry3d& T_camera_object_guess) const;
 
   const SurfelMap& scene_map() const { return scene_; }
   const SurfelTrackerParams& params() const { return params_; }

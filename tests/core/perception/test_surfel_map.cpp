@@ -175,5 +175,84 @@ TEST(SurfelMap, CoversVisibleSurfacesAndClearReuses) {
   EXPECT_NE(json.find("\"normal\""), std::string::npos);
 }
 
+// Pixels whose point lies inside the crop box, counted over the whole image.
+std::size_t points_in_box(const RgbdFrame& f, const SurfelMapParams& mp, const SurfelInsertOptions& o) {
+  const auto& K = f.intrinsics;
+  std::size_t n = 0;
+  for (int v = 0; v < K.height; ++v)
+    for (int u = 0; u < K.width; ++u) {
+      const float z = f.depth_m[v * K.width + u];
+      if (!(z >= mp.min_depth_m && z <= mp.max_depth_m)) continue;
+      const Eigen::Vector3d p_b =
+          o.T_box_map * Eigen::Vector3d((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z);
+      if ((p_b.array() >= o.box_min_m.array()).all() && (p_b.array() <= o.box_max_m.array()).all()) ++n;
+    }
+  return n;
+}
+
+TEST(SurfelMap, CropKeepsThePointsInsideTheBox) {
+  // The crop scans only the box's image rectangle and depth range: it must keep the same
+  // points as testing every pixel, for a box in view and one reaching behind the camera.
+  std::mt19937 rng(5);
+  const Eigen::Isometry3d T_world_table =
+      Eigen::Translation3d(1.5, 0.1, 0) * Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ());
+  const Eigen::Isometry3d T_world_camera = test::look_at({0, 0, 1.4}, {1.5, 0, 0.6});
+  RgbdFrame frame;
+  test::render(test::make_table(T_world_table), T_world_camera, test::kinect_intrinsics(320, 240), {}, rng,
+               frame);
+  SurfelMap map;
+  SurfelInsertOptions o;
+  o.crop = true;
+  o.T_box_map = (T_world_camera.inverse() * T_world_table).inverse();  // box = table frame
+  o.box_min_m = Eigen::Vector3d(-0.4, -0.2, 0.3);
+  o.box_max_m = Eigen::Vector3d(0.3, 0.35, 0.9);
+  const std::size_t inside = points_in_box(frame, map.params(), o);
+  map.add_frame(frame, Eigen::Isometry3d::Identity(), o);
+  EXPECT_GT(inside, 2000u);
+  EXPECT_NEAR(double(map.num_points()), double(inside), 2.0);  // boundary rounding only
+  o.T_box_map = Eigen::Isometry3d::Identity();  // camera frame: from behind the camera to 1.8 m
+  o.box_min_m = Eigen::Vector3d(-0.3, -1.0, -1.0);
+  o.box_max_m = Eigen::Vector3d(0.5, 1.0, 1.8);
+  map.clear();
+  map.add_frame(frame, Eigen::Isometry3d::Identity(), o);
+  EXPECT_GT(points_in_box(frame, map.params(), o), 2000u);
+  EXPECT_NEAR(double(map.num_points()), double(points_in_box(frame, map.params(), o)), 2.0);
+}
+
+TEST(SurfelMap, PixelStrideKeepsTheSurfels) {
+  // At 640x480 a 2.5-5 cm voxel spans 10-20 pixels: every second pixel leaves every
+  // well-filled surfel in place, with nearly the same mean and normal.
+  std::mt19937 rng(6);
+  const auto boxes = test::make_table(Eigen::Isometry3d(Eigen::Translation3d(1.5, 0, 0)));
+  const Eigen::Isometry3d T_world_camera = test::look_at({0, 0, 1.4}, {1.5, 0, 0.6});
+  test::SceneRenderParams rp;
+  rp.depth_noise_coeff = 1.425e-3;
+  RgbdFrame frame;
+  test::render(boxes, T_world_camera, test::kinect_intrinsics(640, 480), rp, rng, frame);
+  SurfelMap all, some;
+  SurfelInsertOptions sub;
+  sub.pixel_stride = 2;
+  all.add_frame(frame, Eigen::Isometry3d::Identity());
+  some.add_frame(frame, Eigen::Isometry3d::Identity(), sub);
+  all.finalize(), some.finalize();
+  EXPECT_LT(some.num_points(), all.num_points() / 3);
+  int checked = 0;
+  for (int level = 0; level < all.num_levels(); ++level)
+    for (const int n : all.level_nodes(level))
+      for (int d = 0; d < 6; ++d) {
+        const int s = all.nodes()[n].surfels[d];
+        if (s < 0 || all.surfels()[s].count < 300) continue;
+        const int m = some.find_node(level, all.nodes()[n].key);
+        ASSERT_GE(m, 0);
+        const int t = some.nodes()[m].surfels[d];
+        ASSERT_GE(t, 0);
+        ASSERT_TRUE(some.surfels()[t].valid);
+        EXPECT_LT((some.surfels()[t].mean_m - all.surfels()[s].mean_m).norm(), 0.1 * all.resolution_m(level));
+        EXPECT_GT(std::abs(some.surfels()[t].normal.dot(all.surfels()[s].normal)), 0.9);
+        ++checked;
+      }
+  EXPECT_GT(checked, 50);
+}
+
 }  // namespace
 }  // namespace cocarry
