@@ -3,7 +3,7 @@
 // (Stückler & Behnke, section V.B.3).
 //
 // Per frame: a scene map of the points inside the model's bounding box (plus a margin)
-// around the predicted pose, every second pixel where voxels span many (640x480);
+// around the predicted pose (optionally every n-th pixel, min_pixels_per_voxel_edge);
 // associations from scene surfels to model surfels by octree
 // look-ups at each scene surfel's own resolution, finest first (a scene node is skipped
 // when one of its descendants is already associated), gated by view direction and
@@ -49,12 +49,15 @@ struct SurfelTrackerParams {
   double reassociate_voxel_fraction = 0.1;
   double convergence_step = 1e-6;  // stop when |translation step| [m] + |rotation step| [rad] is below
   double crop_margin_m = 0.15;     // scene points kept within the model's box grown by this
-  // Scene map pixel stride (0 = every pixel): the largest power of two, at most 8, such
-  // that a finest voxel at the nearest depth of the model's box around the guess still
-  // spans this many used pixels along each image axis. One stride for the whole frame
-  // keeps every surfel's points an unweighted sample (a per-pixel stride would reweight
-  // voxels across depth edges). At 160x120 it is 1; at 640x480 and 1 m it is 2.
-  double min_pixels_per_voxel_edge = 4.0;
+  // Scene map pixel stride (0 = every pixel, the default): the largest power of two, at
+  // most 8, such that a finest voxel at the nearest depth of the model's box around the
+  // guess still spans this many used pixels along each image axis. One stride for the
+  // whole frame keeps every surfel's points an unweighted sample (a per-pixel stride
+  // would reweight voxels across depth edges). With 4: 1 at 160x120, 2 at 640x480 and
+  // 1 m, 4 at 1.5 m; bench_tracking at 640x480 is then 2.5x faster but its errors grow by
+  // 10-30 % (0.1-0.3 mm, 0.02-0.05 deg), and fewer single-frame refinements after
+  // global registration reach 5 mm / 0.5 deg (9 of 20 instead of 13), so it is off.
+  double min_pixels_per_voxel_edge = 0.0;
   // Eq. (5) over the full 6-D surfels (the paper's joint shape-colour distribution):
   // the colour difference, through the position-colour covariance, shifts where a
   // surfel's position is expected (texture edges constrain in-plane motion). The pose

@@ -178,7 +178,9 @@ TEST_F(SurfelTrackerTest, ReportsLostWhenTableIsGone) {
 TEST_F(SurfelTrackerTest, PixelStrideFollowsTheVoxelFootprint) {
   const Eigen::Isometry3d T_camera_table =
       T_world_camera_.inverse() * Eigen::Translation3d(1.3, 0, 0) * Eigen::Isometry3d::Identity();
-  SurfelTracker tracker(*model_);
+  SurfelTrackerParams strided;
+  strided.min_pixels_per_voxel_edge = 4;
+  SurfelTracker tracker(*model_, strided);
   // 160x120: a finest voxel spans a few pixels, every pixel counts.
   EXPECT_EQ(tracker.scene_pixel_stride(test::kinect_intrinsics(160, 120), T_camera_table), 1);
   // 640x480: four times as many pixels per voxel edge.
@@ -187,9 +189,7 @@ TEST_F(SurfelTrackerTest, PixelStrideFollowsTheVoxelFootprint) {
   EXPECT_EQ(tracker.scene_pixel_stride(test::kinect_intrinsics(640, 480),
                                        Eigen::Translation3d(0, 0, 2.0) * T_camera_table),
             8);
-  SurfelTrackerParams every_pixel;
-  every_pixel.min_pixels_per_voxel_edge = 0;
-  EXPECT_EQ(SurfelTracker(*model_, every_pixel)
+  EXPECT_EQ(SurfelTracker(*model_)  // default: every pixel
                 .scene_pixel_stride(test::kinect_intrinsics(640, 480), T_camera_table),
             1);
 }
