@@ -139,6 +139,7 @@ struct CarryRobot::Impl {
   bool has_estimate = false;
   int lost_frames = 0;
   int global_frames_lost = 0;  // frames given to global registration alone since the loss
+  int jump_frames = 0;         // consecutive frames whose standing table jumped
   bool was_lost = false;
 
   // Arm targets (torso frame) and their smoothed commanded versions.
@@ -309,6 +310,13 @@ struct CarryRobot::Impl {
       ++lost_frames;
       return;
     }
+    const bool jumped =
+        !found && !table_held && has_estimate &&
+        ((T_odom_base * T_base_cam * result.T_camera_object).translation() - T_odom_table.translation())
+                .norm() > params.standing_table_max_jump_m;
+    jump_frames = jumped ? jump_frames + 1 : 0;
+    if (jumped && jump_frames < params.standing_table_jump_frames) return;
+    jump_frames = 0;
     lost_frames = 0;
     global_frames_lost = 0;
     has_estimate = true;

@@ -112,6 +112,13 @@ struct CarryRobotParams {
   ApproachParams approach;
   GripMonitorParams grip;
   int lost_frames_to_relocalize = 5;  // consecutive lost frames before the task relocalizes
+  // A standing table does not move by itself: a tracked pose of a standing table this far
+  // [m] from the last estimate in the odometry frame, from one frame to the next, is a
+  // tracking error (e.g. a person walking by behind it pulled the tracker 0.9 m over 1 s
+  // in 7-20 cm steps); the frame is skipped and the estimate kept, unless this many
+  // frames in a row jump (the table was moved after all, or the estimate was off).
+  double standing_table_max_jump_m = 0.05;
+  int standing_table_jump_frames = 20;
   // After a loss, this many frames (with features in view; at 20 Hz about 1 s) go to
   // global registration alone before the old estimate is tracked from as well.
   int relocalize_global_frames = 20;
