@@ -117,7 +117,8 @@ OptionError set_model(std::string_view v, Options& o) {
 constexpr std::string_view kDataHelp =
     "directory of stored data; the table model is DIR/table_model.bin, learned and saved there at the first "
     "start (default ./data)";
-constexpr std::string_view kModelHelp = "table model file instead of the data directory's (learned if missing)";
+constexpr std::string_view kModelHelp =
+    "table model file instead of the data directory's (learned if missing)";
 
 const OptionSpec<RunOptions> kRunOptions[] = {
     {"--parcours", "NAME|FILE", "parcours to carry through (parcours1, parcours2 or a JSON file); required",
@@ -174,7 +175,8 @@ const OptionSpec<RecordOptions> kRecordOptions[] = {
 const OptionSpec<LearnModelOptions> kLearnModelOptions[] = {
     {"--out", "FILE", "where to save the model (default: DIR/table_model.bin of --data)",
      set_model<LearnModelOptions>},
-    {"--data", "DIR", "data directory whose table model to re-learn (default ./data)", set_data<LearnModelOptions>},
+    {"--data", "DIR", "data directory whose table model to re-learn (default ./data)",
+     set_data<LearnModelOptions>},
     {"--views", "N", "training views (default 24)",
      [](std::string_view v, LearnModelOptions& o) -> Error { return parse_integer<int>(v, 3, 64, o.views); }},
     {"--json", "", "print the per-view marker pose errors and the model's size as JSON",

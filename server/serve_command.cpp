@@ -132,7 +132,8 @@ int run_serve(const ServeOptions& options) {
       "serving url={} web_root=\"{}\" data_dir=\"{}\" threads={} body_limit_bytes={} read_timeout_s={}", url,
       params.web_root, params.data_dir, params.threads, params.body_limit_bytes, params.read_timeout_s);
   if (model_stored)
-    spdlog::info("table model: loaded \"{}\" in {:.2f} s", model_path, sim::default_table_model_source().seconds);
+    spdlog::info("table model: loaded \"{}\" in {:.2f} s", model_path,
+                 sim::default_table_model_source().seconds);
   else
     spdlog::info("table model: none stored at \"{}\"; learning it now and saving it there", model_path);
   int signal_number = 0;

@@ -70,7 +70,8 @@ bool use_stored_table_model(const ModelStoreOptions& store, bool report) {
   if (s.loaded)
     std::fprintf(stderr, "table model: loaded %s (%.2f s)\n", path.c_str(), s.seconds);
   else if (s.saved)
-    std::fprintf(stderr, "table model: none stored, learned in %.1f s and saved to %s\n", s.seconds, path.c_str());
+    std::fprintf(stderr, "table model: none stored, learned in %.1f s and saved to %s\n", s.seconds,
+                 path.c_str());
   else
     std::fprintf(stderr, "table model: none stored, learned in %.1f s; not saved: %s\n", s.seconds,
                  s.save_error.c_str());
@@ -128,11 +129,12 @@ int run_learn_model_command(const LearnModelOptions& options) {
   } else {
     std::printf("table model saved to %s (%.1f MB), learned in %.1f s\n", path.c_str(),
                 ec ? 0.0 : static_cast<double>(bytes) / 1e6, learn_s);
-    std::printf("  marker found in %d of %zu views; camera pose error vs ground truth: max %.1f mm, %.2f deg; "
-                "table corners moved max %.1f mm\n",
-                found, learned.views.size(), 1e3 * max_position, max_angle, 1e3 * max_table);
-    std::printf("  %zu points, %d valid surfels, %zu SIFT features\n", m.points.size(), m.map.num_valid_surfels(),
-                m.features.size());
+    std::printf(
+        "  marker found in %d of %zu views; camera pose error vs ground truth: max %.1f mm, %.2f deg; "
+        "table corners moved max %.1f mm\n",
+        found, learned.views.size(), 1e3 * max_position, max_angle, 1e3 * max_table);
+    std::printf("  %zu points, %d valid surfels, %zu SIFT features\n", m.points.size(),
+                m.map.num_valid_surfels(), m.features.size());
   }
   return 0;
 }

@@ -5,11 +5,11 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Eigenvalues>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/imgproc.hpp>
-#include <Eigen/Eigenvalues>
 
 #include "core/perception/global_registration.hpp"
 
@@ -78,8 +78,10 @@ void refine_with_depth(const RgbdFrame& frame, const CheckerboardParams& board,
     vmin = std::min(vmin, c.y), vmax = std::max(vmax, c.y);
   }
   const float margin = 0.5f * (umax - umin) / static_cast<float>(board.inner_corners_x - 1) + 2.0f;
-  const int u0 = std::max(0, static_cast<int>(umin - margin)), u1 = std::min(K.width - 1, static_cast<int>(umax + margin));
-  const int v0 = std::max(0, static_cast<int>(vmin - margin)), v1 = std::min(K.height - 1, static_cast<int>(vmax + margin));
+  const int u0 = std::max(0, static_cast<int>(umin - margin)),
+            u1 = std::min(K.width - 1, static_cast<int>(umax + margin));
+  const int v0 = std::max(0, static_cast<int>(vmin - margin)),
+            v1 = std::min(K.height - 1, static_cast<int>(vmax + margin));
   const Eigen::Isometry3d T_board_camera = T_camera_board.inverse();
   std::vector<Eigen::Vector3d> points;
   for (int v = v0; v <= v1; ++v)
@@ -88,7 +90,8 @@ void refine_with_depth(const RgbdFrame& frame, const CheckerboardParams& board,
       if (!(z > 0)) continue;
       const Eigen::Vector3d p((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z);
       const Eigen::Vector3d b = T_board_camera * p;
-      if (b.x() >= x0 && b.x() <= x1 && b.y() >= y0 && b.y() <= y1 && std::abs(b.z()) < 0.03) points.push_back(p);
+      if (b.x() >= x0 && b.x() <= x1 && b.y() >= y0 && b.y() <= y1 && std::abs(b.z()) < 0.03)
+        points.push_back(p);
     }
   if (points.size() < 200) return;
   Eigen::Vector3d normal = Eigen::Vector3d::Zero(), centroid = Eigen::Vector3d::Zero();
@@ -103,7 +106,8 @@ void refine_with_depth(const RgbdFrame& frame, const CheckerboardParams& board,
     normal = eig.eigenvectors().col(0);
     centroid = c;
     const double sigma = std::sqrt(eig.eigenvalues()(0) / static_cast<double>(points.size()));
-    std::erase_if(points, [&](const Eigen::Vector3d& p) { return std::abs((p - c).dot(normal)) > 3 * sigma; });
+    std::erase_if(points,
+                  [&](const Eigen::Vector3d& p) { return std::abs((p - c).dot(normal)) > 3 * sigma; });
     if (points.size() < 200) return;
   }
   std::vector<Eigen::Vector3d> grid, on_plane;
@@ -120,7 +124,8 @@ void refine_with_depth(const RgbdFrame& frame, const CheckerboardParams& board,
       weighted_rigid_transform(grid, on_plane, std::vector<double>(grid.size(), 1.0));
   // The fit keeps the grid's handedness; a plane far from the corners' (a wrong match) is
   // not taken.
-  if (std::abs(refined.linear().col(2).dot(T_camera_board.linear().col(2))) < std::cos(5.0 * M_PI / 180.0)) return;
+  if (std::abs(refined.linear().col(2).dot(T_camera_board.linear().col(2))) < std::cos(5.0 * M_PI / 180.0))
+    return;
   T_camera_board = refined;
 }
 

@@ -89,8 +89,8 @@ TableModelLearning learn_table_model(const TableModelLearningParams& params) {
   const Eigen::Isometry3d T_board_table = T_world_marker.inverse() * T_world_table;
   learning.T_board_object = T_board_table;
   const double hx = 0.5 * t.length_m + 0.03, hy = 0.5 * t.width_m + 0.03;
-  for (const Eigen::Vector2d& c : {Eigen::Vector2d(-hx, -hy), Eigen::Vector2d(hx, -hy), Eigen::Vector2d(hx, hy),
-                                   Eigen::Vector2d(-hx, hy)})
+  for (const Eigen::Vector2d& c : {Eigen::Vector2d(-hx, -hy), Eigen::Vector2d(hx, -hy),
+                                   Eigen::Vector2d(hx, hy), Eigen::Vector2d(-hx, hy)})
     learning.hull_board_m.push_back((T_board_table * Eigen::Vector3d(c.x(), c.y(), 0)).head<2>());
   learning.min_height_m = 0.02;
   learning.max_height_m = t.height_m + 0.03;
@@ -124,8 +124,8 @@ TableModelLearning learn_table_model(const TableModelLearningParams& params) {
     const double distance_m = params.distances_m[static_cast<std::size_t>(k) % nd];
     const double height_m = params.heights_m[(static_cast<std::size_t>(k) / nd) % nh];
     const Eigen::Vector3d eye =
-        T_world_table * Eigen::Vector3d(distance_m * std::cos(angle), distance_m * std::sin(angle),
-                                        height_m - t.height_m);
+        T_world_table *
+        Eigen::Vector3d(distance_m * std::cos(angle), distance_m * std::sin(angle), height_m - t.height_m);
     const Eigen::Vector3d target = T_world_table * params.view_target_table_m;
     const Eigen::Isometry3d T_world_camera = look_at(eye, target);
     renderer.render(scene.scene(), T_world_camera, 0.0, static_cast<std::uint64_t>(k), frame);
@@ -139,8 +139,8 @@ TableModelLearning learn_table_model(const TableModelLearningParams& params) {
       report.position_error_m =
           (view.T_camera_board.inverse().translation() - T_camera_board_true.inverse().translation()).norm();
       report.angle_error_rad = rotation_angle(E.linear());
-      const Eigen::Isometry3d T_true_est_table = (T_camera_board_true * T_board_table).inverse() *
-                                                 view.T_camera_board * T_board_table;
+      const Eigen::Isometry3d T_true_est_table =
+          (T_camera_board_true * T_board_table).inverse() * view.T_camera_board * T_board_table;
       for (int c = 0; c < 8; ++c) {
         const Eigen::Vector3d corner((c & 1 ? 0.5 : -0.5) * t.length_m, (c & 2 ? 0.5 : -0.5) * t.width_m,
                                      c & 4 ? 0.0 : -t.height_m);

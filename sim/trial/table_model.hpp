@@ -23,8 +23,8 @@
 namespace cocarry::sim {
 
 struct TableModelLearningParams {
-  int views = 24;           // training views at 640x480, 1..64
-  std::uint64_t seed = 7;   // the rendered views' sensor noise
+  int views = 24;               // training views at 640x480, 1..64
+  std::uint64_t seed = 7;       // the rendered views' sensor noise
   int features_per_view = 500;  // SIFT features per view and resolution, at most
   // The marker: 5 x 4 inner corners like the paper's, but 8 cm squares instead of 3.65 cm:
   // from the views' 1.6-2.5 m at 640x480 and a slant view onto the floor, 3.65 cm squares
@@ -57,8 +57,8 @@ struct TrainingViewReport {
   // What the pose error does to the model: the largest displacement of a corner of the
   // table's bounding box mapped with the estimated instead of the true pose.
   double table_error_m = 0;
-  int object_points = 0;        // segmented points fused from the 640x480 frame
-  int features = 0;             // SIFT features from the 640, 320 and 160 px frames
+  int object_points = 0;  // segmented points fused from the 640x480 frame
+  int features = 0;       // SIFT features from the 640, 320 and 160 px frames
 };
 
 struct TableModelLearning {
@@ -81,11 +81,11 @@ std::optional<std::string> table_model_file();
 
 // What the default model came from, for the log.
 struct TableModelSource {
-  bool loaded = false;  // false: learned in this process
-  bool saved = false;   // learned and written to the file
-  std::string file;     // empty when unset
+  bool loaded = false;     // false: learned in this process
+  bool saved = false;      // learned and written to the file
+  std::string file;        // empty when unset
   std::string save_error;  // why saving failed (the model is still used)
-  double seconds = 0;   // wall time to load or learn
+  double seconds = 0;      // wall time to load or learn
 };
 // Valid after the first use of the default model.
 TableModelSource default_table_model_source();

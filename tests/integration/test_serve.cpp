@@ -585,7 +585,8 @@ TEST(Serve, BadCommandLinesExitTwoWithOneLine) {
 TEST(Serve, TableModelIsLearnedOnRequestAndABadStoredOneIsAnError) {
   const auto dir = make_temp_dir("model");
   {
-    Process learn({"learn-model", "--out", (dir / "m" / "table.bin").string(), "--views", "6"}, dir / "err.txt");
+    Process learn({"learn-model", "--out", (dir / "m" / "table.bin").string(), "--views", "6"},
+                  dir / "err.txt");
     const auto line = learn.read_line(60s);
     ASSERT_TRUE(line) << slurp(dir / "err.txt");
     EXPECT_TRUE(line->starts_with("table model saved to " + (dir / "m" / "table.bin").string())) << *line;

@@ -62,10 +62,10 @@ TEST(TableModel, MarkerPosesMatchGroundTruthAndTheModelIsTheTable) {
     EXPECT_GT(v.object_points, 10000);
     EXPECT_GT(v.features, 50);
   }
-  std::printf("marker found in %d / 24 views; camera position error mean %.1f mm, max %.1f mm; angle max "
-              "%.2f deg; table corners moved max %.1f mm\n",
-              found, 1e3 * sum_position / std::max(found, 1), 1e3 * max_position, max_angle / kDeg,
-              1e3 * max_table);
+  std::printf(
+      "marker found in %d / 24 views; camera position error mean %.1f mm, max %.1f mm; angle max "
+      "%.2f deg; table corners moved max %.1f mm\n",
+      found, 1e3 * sum_position / std::max(found, 1), 1e3 * max_position, max_angle / kDeg, 1e3 * max_table);
   EXPECT_GE(found, 19);
   // Measured: mean 2.3 mm, max 5.8 mm, 0.18 deg, table 3.5 mm. solvePnP alone (without
   // the depth plane) gave 8.8 / 40 mm, 0.96 deg, table 12 mm, and the carries with that
@@ -79,9 +79,10 @@ TEST(TableModel, MarkerPosesMatchGroundTruthAndTheModelIsTheTable) {
   const ObjectModel& m = l.model;
   Eigen::Vector3d lo, hi;
   m.map.bounds(lo, hi);
-  std::printf("model: %zu points, %d valid surfels, %zu features; bounds [%.3f %.3f %.3f]..[%.3f %.3f %.3f]\n",
-              m.points.size(), m.map.num_valid_surfels(), m.features.size(), lo.x(), lo.y(), lo.z(), hi.x(),
-              hi.y(), hi.z());
+  std::printf(
+      "model: %zu points, %d valid surfels, %zu features; bounds [%.3f %.3f %.3f]..[%.3f %.3f %.3f]\n",
+      m.points.size(), m.map.num_valid_surfels(), m.features.size(), lo.x(), lo.y(), lo.z(), hi.x(), hi.y(),
+      hi.z());
   EXPECT_NEAR(hi.z(), 0.0, 0.02);
   EXPECT_GT(lo.z(), -0.74 + 0.01);  // no floor
   EXPECT_LT(lo.z(), -0.5);          // the legs
@@ -217,8 +218,8 @@ TEST(TableModel, LearnedModelTracksTheTableInRenderedTrialFrames) {
     WorldScene scene(gt);
     const Eigen::Isometry3d& T_world_table = gt.table.T_world_table;
     int k = 0;
-    for (const Eigen::Vector3d& eye_table :
-         {Eigen::Vector3d(-1.3, 0.1, 0.6), Eigen::Vector3d(-2.2, 0.1, 0.6), Eigen::Vector3d(-1.5, -1.1, 0.7)}) {
+    for (const Eigen::Vector3d& eye_table : {Eigen::Vector3d(-1.3, 0.1, 0.6), Eigen::Vector3d(-2.2, 0.1, 0.6),
+                                             Eigen::Vector3d(-1.5, -1.1, 0.7)}) {
       const Eigen::Isometry3d T_world_camera =
           look_at(T_world_table * eye_table, T_world_table * Eigen::Vector3d(0, 0, -0.3));
       camera.render(scene.scene(), T_world_camera, 0.0, k++, frame);
@@ -246,10 +247,10 @@ TEST(TableModel, LearnedModelTracksTheTableInRenderedTrialFrames) {
   int registered = 0, tracked = 0;
   double worst_tracked_m = 0;
   for (int k = 0; k < views; ++k) {
-    const Eigen::Isometry3d T_world_camera =
-        gt.robot.T_world_camera * Eigen::Translation3d(0.1 * u(rng), 0.05 * u(rng), 0.1 * u(rng)) *
-        Eigen::AngleAxisd(0.15 * u(rng), Eigen::Vector3d::UnitY()) *
-        Eigen::AngleAxisd(0.1 * u(rng), Eigen::Vector3d::UnitX());
+    const Eigen::Isometry3d T_world_camera = gt.robot.T_world_camera *
+                                             Eigen::Translation3d(0.1 * u(rng), 0.05 * u(rng), 0.1 * u(rng)) *
+                                             Eigen::AngleAxisd(0.15 * u(rng), Eigen::Vector3d::UnitY()) *
+                                             Eigen::AngleAxisd(0.1 * u(rng), Eigen::Vector3d::UnitX());
     camera.render(scene.scene(), T_world_camera, 0.0, 100 + k, frame);
     const Eigen::Isometry3d truth = T_world_camera.inverse() * gt.table.T_world_table;
     const GlobalRegistrationResult g = registration.register_frame(frame);
@@ -266,8 +267,9 @@ TEST(TableModel, LearnedModelTracksTheTableInRenderedTrialFrames) {
     // frame to frame.
     if (dt < 0.04 && da < 2 * kDeg) ++tracked;
   }
-  std::printf("held: %d / %d views registered within 5 cm / 5 deg, %d tracked within 4 cm / 2 deg (worst %.1f mm)\n",
-              registered, views, tracked, 1e3 * worst_tracked_m);
+  std::printf(
+      "held: %d / %d views registered within 5 cm / 5 deg, %d tracked within 4 cm / 2 deg (worst %.1f mm)\n",
+      registered, views, tracked, 1e3 * worst_tracked_m);
   EXPECT_GE(registered, 11);
   EXPECT_GE(tracked, 9);
 }
