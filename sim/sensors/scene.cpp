@@ -219,16 +219,16 @@ void update_slot(SceneImpl& s, std::size_t k) {
     build_slot(s, k);
     return;
   }
-  std::vector<const Mesh*> meshes;
-  std::vector<const Eigen::Isometry3d*> poses;
+  s.moved_meshes.clear();
+  s.moved_poses.clear();
   for (int b : slot.bodies) {
     BodyRecord& body = s.bodies[static_cast<std::size_t>(b)];
-    meshes.push_back(&body.part.mesh);
-    poses.push_back(&body.T_world_body);
+    s.moved_meshes.push_back(&body.part.mesh);
+    s.moved_poses.push_back(&body.T_world_body);
     body.part.R_world_part = body.T_world_body.linear().cast<float>();
     body.moved = false;
   }
-  write_vertices(slot.geometry, meshes, poses);
+  write_vertices(slot.geometry, s.moved_meshes, s.moved_poses);
   rtcCommitGeometry(slot.geometry);
   s.top_dirty = true;
 }
@@ -301,6 +301,8 @@ BodyId Scene::add_body(const Mesh& mesh, const Eigen::Isometry3d& T_world_body, 
 
 void Scene::set_body_pose(BodyId body, const Eigen::Isometry3d& T_world_body) {
   BodyRecord& b = body_record(*impl_, body);
+  // A body at rest (a standing table, a robot waiting) costs no refit at the next commit.
+  if (b.T_world_body.matrix() == T_world_body.matrix()) return;
   b.T_world_body = T_world_body;
   b.moved = true;
 }

@@ -64,6 +64,10 @@ struct SceneImpl {
   bool layout_dirty = true;  // bodies added, hidden, shown or re-masked
   bool top_dirty = true;
   std::size_t triangles = 0;
+  // Scratch of commit(): a moved slot's meshes and poses (capacity kept, no allocation
+  // per commit).
+  std::vector<const Mesh*> moved_meshes;
+  std::vector<const Eigen::Isometry3d*> moved_poses;
 };
 
 // Colour (shaded) and world normal of a hit, from Embree's ids and barycentrics.

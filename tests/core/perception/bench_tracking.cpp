@@ -450,6 +450,18 @@ int main(int argc, char** argv) {
             return Estimate{r.T_camera_object, r.lost};
           },
           stats[0]);
+    // A PCL registration as a method: the scene cloud cropped and downsampled around the
+    // guess, aligned from it; not converged counts as lost.
+    auto pcl_method = [&](auto& registration) {
+      return [&](const RgbdFrame& f, const Eigen::Isometry3d& guess) {
+        const Eigen::Isometry3d T_oc = guess.inverse();
+        registration.setInputSource(scene_cloud(f, T_oc, lo, hi, leaf));
+        Cloud out;
+        registration.align(out, T_oc.matrix().cast<float>());
+        Eigen::Isometry3d T(registration.getFinalTransformation().template cast<double>());
+        return Estimate{T.inverse(), !registration.hasConverged()};
+      };
+    };
     if (run_gicp) {
       pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> gicp;
       gicp.setMaximumIterations(30);
@@ -464,17 +476,7 @@ int main(int argc, char** argv) {
         Cloud out;
         gicp.align(out, seq.frames[first_scored].T_camera_object.inverse().matrix().cast<float>());
       }
-      run_method(
-          seq, first_scored, "pcl_gicp",
-          [&](const RgbdFrame& f, const Eigen::Isometry3d& guess) {
-            const Eigen::Isometry3d T_oc = guess.inverse();
-            gicp.setInputSource(scene_cloud(f, T_oc, lo, hi, leaf));
-            Cloud out;
-            gicp.align(out, T_oc.matrix().cast<float>());
-            Eigen::Isometry3d T(gicp.getFinalTransformation().cast<double>());
-            return Estimate{T.inverse(), !gicp.hasConverged()};
-          },
-          stats[1]);
+      run_method(seq, first_scored, "pcl_gicp", pcl_method(gicp), stats[1]);
     }
     if (run_ndt) {
       pcl::NormalDistributionsTransform<pcl::PointXYZ, pcl::PointXYZ> ndt;
@@ -483,17 +485,7 @@ int main(int argc, char** argv) {
       ndt.setMaximumIterations(35);
       ndt.setTransformationEpsilon(1e-4);
       ndt.setInputTarget(target);
-      run_method(
-          seq, first_scored, "pcl_ndt",
-          [&](const RgbdFrame& f, const Eigen::Isometry3d& guess) {
-            const Eigen::Isometry3d T_oc = guess.inverse();
-            ndt.setInputSource(scene_cloud(f, T_oc, lo, hi, leaf));
-            Cloud out;
-            ndt.align(out, T_oc.matrix().cast<float>());
-            Eigen::Isometry3d T(ndt.getFinalTransformation().cast<double>());
-            return Estimate{T.inverse(), !ndt.hasConverged()};
-          },
-          stats[2]);
+      run_method(seq, first_scored, "pcl_ndt", pcl_method(ndt), stats[2]);
     }
     const double gicp_median = percentile(stats[1].ms, 0.5);
     if (!json) {
