@@ -29,6 +29,9 @@ constexpr int kRawTileRowsPerChunk = 2;
 constexpr int kRowsPerChunk = 4;
 constexpr float kShadowTfar = 0.999f;  // stop the projector ray just short of the lit point
 constexpr unsigned kInvalid = RTC_INVALID_GEOMETRY_ID;
+// Of a pixel's depth: how far a neighbour's point must lie in front of the pixel's
+// tangent plane to count as another surface (coplanar triangles differ by rounding).
+constexpr float kPlaneTolerance = 1e-4f;
 
 enum PixelState : std::uint8_t { kNoDepth = 0, kCandidate = 1, kShadowed = 2 };
 
@@ -66,6 +69,11 @@ struct RgbdRenderer::FrameSetup {
   std::uint64_t frame_noise_key = 0;
   float fb_per_step = 0;  // ir focal * baseline / disparity step [m]
   float cos_max_incidence = 0;
+  // Projector-ray culling (cast_projector_row); all in normalised image units.
+  bool cull_projector_rays = false;
+  float projector_b_m = 0;  // projector x in the camera frame
+  float cull_margin = 0;    // one pixel
+  float cull_edge = 0;      // a_p at or beyond which the segment leaves the image too far out
 };
 
 CameraIntrinsics kinect_intrinsics(const KinectParams& p) {
@@ -99,6 +107,7 @@ RgbdRenderer::RgbdRenderer(const RgbdRendererParams& params) : params_(params) {
   const std::size_t n = static_cast<std::size_t>(k.width) * static_cast<std::size_t>(k.height);
   ideal_depth_m_.assign(n, 0.0f);
   cos_incidence_.assign(n, 0.0f);
+  normal_camera_.assign(n, Eigen::Vector3f::Zero());
   state_.assign(n, kNoDepth);
   ray_x_.resize(static_cast<std::size_t>(k.width));
   ray_y_.resize(static_cast<std::size_t>(k.height));
@@ -143,7 +152,8 @@ RgbdRenderer::~RgbdRenderer() = default;
 
 int RgbdRenderer::threads() const { return pool_->threads(); }
 
-void RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f, int tile_row, RgbdFrame& out) {
+std::size_t RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f, int tile_row,
+                                         RgbdFrame& out) {
   const detail::SceneImpl& s = scene.impl();
   const KinectParams& kp = params_.kinect;
   const int w = kp.width;
@@ -151,14 +161,8 @@ void RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f, int t
   const Eigen::Vector3f light = Eigen::Vector3f(0.3f, 0.2f, 1.0f).normalized();
   RTCIntersectContext ctx = coherent_context();
   alignas(64) RTCRayHit16 rh;
-  alignas(64) RTCRay16 shadow;
   alignas(64) int valid[16];
-  alignas(64) int shadow_valid[16];
   int index[16];
-  // Lanes of the shadow packet that are not cast still hold a finite ray: Embree's
-  // coherent packet traversal reads all lanes.
-  for (int k = 0; k < 16; ++k)
-    init_ray(shadow, k, f.projector_world, f.R_world_camera.col(2), kShadowTfar, params_.ray_mask);
   for (int tx = 0; tx < w / kTileW; ++tx) {
     for (int k = 0; k < 16; ++k) {
       const int x = tx * kTileW + (k & 3), y = tile_row * kTileH + (k >> 2);
@@ -173,11 +177,9 @@ void RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f, int t
       valid[k] = -1;
     }
     rtcIntersect16(valid, s.top, &ctx, &rh);
-    bool any_shadow = false;
     for (int k = 0; k < 16; ++k) {
       const int idx = index[k];
       std::uint8_t* rgb = out.rgb.data() + 3 * static_cast<std::size_t>(idx);
-      shadow_valid[k] = 0;
       if (rh.hit.geomID[k] == kInvalid) {
         rgb[0] = rgb[1] = rgb[2] = 0;
         ideal_depth_m_[static_cast<std::size_t>(idx)] = 0.0f;
@@ -196,22 +198,98 @@ void RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f, int t
       rgb[2] = static_cast<std::uint8_t>(static_cast<float>(surf.albedo.b) * shade);
       ideal_depth_m_[static_cast<std::size_t>(idx)] = z;
       cos_incidence_[static_cast<std::size_t>(idx)] = cos_i;
+      // Toward the camera: the ray (rx, ry, 1) meets it from the front.
+      const Eigen::Vector3f n_camera = f.R_world_camera.transpose() * surf.normal_world;
+      const float facing = n_camera.x() * ray_x_[static_cast<std::size_t>(idx % w)] +
+                           n_camera.y() * ray_y_[static_cast<std::size_t>(idx / w)] + n_camera.z();
+      normal_camera_[static_cast<std::size_t>(idx)] = facing > 0.0f ? -n_camera : n_camera;
       const bool candidate = z >= min_z && z <= max_z && cos_i >= f.cos_max_incidence;
       state_[static_cast<std::size_t>(idx)] = candidate ? kCandidate : kNoDepth;
-      if (candidate && kp.shadows) {
-        const Eigen::Vector3f hit = f.origin_world + z * d;
-        init_ray(shadow, k, f.projector_world, hit - f.projector_world, kShadowTfar, params_.ray_mask);
-        shadow_valid[k] = -1;
-        any_shadow = true;
-      }
-    }
-    if (!any_shadow) continue;
-    rtcOccluded16(shadow_valid, s.top, &ctx, &shadow);
-    for (int k = 0; k < 16; ++k) {
-      if (shadow_valid[k] && shadow.tfar[k] < 0.0f) state_[static_cast<std::size_t>(index[k])] = kShadowed;
-      shadow.tfar[k] = kShadowTfar;  // an occluded lane holds -inf
     }
   }
+  return kp.shadows ? cast_projector_rays(scene, f, tile_row) : 0;
+}
+
+// Projector rays of a tile row's candidates, 16 to a packet, only where a shadow is
+// possible. The projector sits at x = b in the camera frame, so the segment from a lit
+// point P to it stays in P's image row (the epipolar line), right of P, and all of it
+// has P's projector coordinate a_p = x/z - b/z (normalised image units). The camera
+// ray through any column the segment crosses inside an occluder hits that occluder or
+// something nearer, whose a_p is then <= P's. An occluder can be crossed between two
+// pixel rays, so every pixel counts with a margin of one pixel:
+// P needs a ray when some traced pixel right of it has a_p <= P's + 1 px. Of the two
+// nearest pixels only those in front of P's tangent plane count (P's own plane cannot
+// shadow it; without that test every surface whose depth falls to the right would be
+// cast). Missed are occluders no pixel ray hits at all (thinner than a pixel), and
+// those outside the field of view: pixels whose segment leaves the image farther than
+// projector_cull_near_m from the camera are always cast, as are pixels that face away
+// from the projector.
+std::size_t RgbdRenderer::cast_projector_rays(const Scene& scene, const FrameSetup& f, int tile_row) {
+  const detail::SceneImpl& s = scene.impl();
+  const int w = params_.kinect.width;
+  RTCIntersectContext ctx = coherent_context();
+  alignas(64) RTCRay16 shadow;
+  // Lanes that are not cast still hold a finite ray: Embree's coherent packet
+  // traversal reads all lanes.
+  for (int k = 0; k < 16; ++k)
+    init_ray(shadow, k, f.projector_world, f.R_world_camera.col(2), kShadowTfar, params_.ray_mask);
+  alignas(64) int valid[16];
+  std::size_t index[16];
+  int lanes = 0;
+  std::size_t cast_rays = 0;
+  const auto cast = [&] {
+    cast_rays += static_cast<std::size_t>(lanes);
+    for (int k = lanes; k < 16; ++k) valid[k] = 0;
+    rtcOccluded16(valid, s.top, &ctx, &shadow);
+    for (int k = 0; k < lanes; ++k) {
+      if (shadow.tfar[k] < 0.0f) state_[index[k]] = kShadowed;
+      shadow.tfar[k] = kShadowTfar;  // an occluded lane holds -inf
+    }
+    lanes = 0;
+  };
+  const float b = f.projector_b_m;
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  for (int y = tile_row * kTileH; y < (tile_row + 1) * kTileH; ++y) {
+    const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+    const float ry = ray_y_[static_cast<std::size_t>(y)];
+    // a_p of the pixels one and two columns right (inf: nothing hit or off the image),
+    // and the least a_p three or more columns right.
+    float ap1 = kInf, ap2 = kInf, min_ap3 = kInf;
+    for (int x = w - 1; x >= 0; --x) {
+      const std::size_t idx = row + static_cast<std::size_t>(x);
+      const float z = ideal_depth_m_[idx];
+      const float rx = ray_x_[static_cast<std::size_t>(x)];
+      const float ap = z > 0.0f ? rx - b / z : kInf;
+      if (state_[idx] == kCandidate) {
+        bool needed = !f.cull_projector_rays || ap >= f.cull_edge || min_ap3 <= ap + f.cull_margin;
+        if (!needed) {
+          // P and its tangent plane n.(X - P) = 0, n toward the camera.
+          const Eigen::Vector3f p(z * rx, z * ry, z);
+          const Eigen::Vector3f& n = normal_camera_[idx];
+          needed = n.x() * (b - p.x()) - n.y() * p.y() - n.z() * p.z() <= 0.0f;  // faces away
+          const auto occludes = [&](float ap_k, int k) {
+            if (ap_k > ap + f.cull_margin) return false;
+            const float zk = ideal_depth_m_[idx + static_cast<std::size_t>(k)];
+            const Eigen::Vector3f q(zk * ray_x_[static_cast<std::size_t>(x + k)], zk * ry, zk);
+            return n.dot(q - p) > kPlaneTolerance * z;
+          };
+          needed = needed || occludes(ap1, 1) || occludes(ap2, 2);
+        }
+        if (needed) {
+          const Eigen::Vector3f hit = f.origin_world + z * (f.R_world_camera * Eigen::Vector3f(rx, ry, 1.0f));
+          init_ray(shadow, lanes, f.projector_world, hit - f.projector_world, kShadowTfar, params_.ray_mask);
+          valid[lanes] = -1;
+          index[lanes] = idx;
+          if (++lanes == 16) cast();
+        }
+      }
+      min_ap3 = std::min(min_ap3, ap2);
+      ap2 = ap1;
+      ap1 = ap;
+    }
+  }
+  if (lanes > 0) cast();
+  return cast_rays;
 }
 
 void RgbdRenderer::finish_row(const FrameSetup& f, int y, RgbdFrame& out) {
@@ -296,13 +374,23 @@ void RgbdRenderer::render(const Scene& scene, const Eigen::Isometry3d& T_world_c
   f.frame_noise_key = frame_key(params_.seed, frame_index);
   f.fb_per_step = static_cast<float>(kp.ir_focal_px * kp.baseline_m / kp.disparity_step_px);
   f.cos_max_incidence = static_cast<float>(std::cos(kp.max_incidence_rad));
+  f.projector_b_m = static_cast<float>(kp.projector_x_m);
+  f.cull_projector_rays =
+      params_.cull_projector_rays && kp.projector_x_m > 0 && kp.projector_y_m == 0 && kp.projector_z_m == 0;
+  f.cull_margin = static_cast<float>(1.0 / intrinsics_.fx);
+  const double right_edge = (kp.width - 0.5 - intrinsics_.cx) / intrinsics_.fx;
+  f.cull_edge = static_cast<float>(right_edge - kp.projector_x_m / params_.projector_cull_near_m);
 
   const int tile_rows = kp.height / kTileH;
   const int height = kp.height;
   // Two passes: the edge test needs the neighbours' depth, which other workers trace.
+  std::atomic<std::size_t> projector_rays{0};
   auto trace = [&](int chunk) {
     const int c = chunk * kTileRowsPerChunk;
-    for (int r = c; r < std::min(c + kTileRowsPerChunk, tile_rows); ++r) trace_tile_row(scene, f, r, out);
+    std::size_t n = 0;
+    for (int r = c; r < std::min(c + kTileRowsPerChunk, tile_rows); ++r)
+      n += trace_tile_row(scene, f, r, out);
+    projector_rays.fetch_add(n, std::memory_order_relaxed);
   };
   pool_->run((tile_rows + kTileRowsPerChunk - 1) / kTileRowsPerChunk, trace);
   auto finish = [&](int chunk) {
@@ -310,6 +398,7 @@ void RgbdRenderer::render(const Scene& scene, const Eigen::Isometry3d& T_world_c
     for (int y = c; y < std::min(c + kRowsPerChunk, height); ++y) finish_row(f, y, out);
   };
   pool_->run((height + kRowsPerChunk - 1) / kRowsPerChunk, finish);
+  last_projector_rays_ = projector_rays.load();
 }
 
 void RgbdRenderer::raw_tile_row(const Scene& scene, const FrameSetup& f, int tile_row,

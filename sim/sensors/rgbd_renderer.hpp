@@ -25,6 +25,13 @@ struct RgbdRendererParams {
   int threads = 2;  // counting the calling thread
   std::uint64_t seed = 1;
   std::uint32_t ray_mask = kRayMaskCamera;  // bodies this camera sees
+  // Cast a projector ray only where the depth row admits a shadow (rgbd_renderer.cpp,
+  // cast_projector_row); the frame is the same but for occluders narrower than about
+  // a pixel. false casts one per candidate pixel.
+  bool cull_projector_rays = true;
+  // Occluders outside the field of view that are nearer the camera than this [m] are
+  // not sought (pixels whose projector segment leaves the image farther out are cast).
+  double projector_cull_near_m = 0.5;
 };
 
 // Kinect intrinsics for a resolution: the 640x480 values scaled by width / 640.
@@ -53,13 +60,18 @@ class RgbdRenderer {
   };
   RawPacketCount cast_raw_packets(const Scene& scene, const Eigen::Isometry3d& T_world_camera);
 
+  // Projector rays the last render() cast (after culling).
+  std::size_t last_projector_rays() const { return last_projector_rays_; }
+
   const RgbdRendererParams& params() const { return params_; }
   const CameraIntrinsics& intrinsics() const { return intrinsics_; }
   int threads() const;
 
  private:
   struct FrameSetup;
-  void trace_tile_row(const Scene& scene, const FrameSetup& f, int tile_row, RgbdFrame& out);
+  // Both return the number of projector rays cast.
+  std::size_t trace_tile_row(const Scene& scene, const FrameSetup& f, int tile_row, RgbdFrame& out);
+  std::size_t cast_projector_rays(const Scene& scene, const FrameSetup& f, int tile_row);
   void finish_row(const FrameSetup& f, int row, RgbdFrame& out);
   void raw_tile_row(const Scene& scene, const FrameSetup& f, int tile_row, RawPacketCount& count);
 
@@ -69,15 +81,17 @@ class RgbdRenderer {
   // Workspace, one entry per pixel, sized once.
   std::vector<float> ideal_depth_m_;  // 0 = no surface
   std::vector<float> cos_incidence_;
-  std::vector<std::uint8_t> state_;           // 0 = no depth, 1 = candidate, 2 = projector shadow
-  std::vector<float> ray_x_, ray_y_;          // normalised image coordinates per column / row
-  std::vector<float> inv_ray_norm_;           // per pixel: 1 / |(x, y, 1)| of its ray
-  static constexpr int kMaxLateralShift = 3;  // px; beyond is clipped
+  std::vector<Eigen::Vector3f> normal_camera_;  // of the surface hit, facing the camera
+  std::vector<std::uint8_t> state_;             // 0 = no depth, 1 = candidate, 2 = projector shadow
+  std::vector<float> ray_x_, ray_y_;            // normalised image coordinates per column / row
+  std::vector<float> inv_ray_norm_;             // per pixel: 1 / |(x, y, 1)| of its ray
+  static constexpr int kMaxLateralShift = 3;    // px; beyond is clipped
   bool lateral_ = false;
   std::array<std::uint32_t, 2 * kMaxLateralShift> lateral_thresholds_{};
   static constexpr int kIncidenceLutMax = 1024;
   std::vector<float> incidence_term_;  // indexed by round(cos(theta) * kIncidenceLutMax)
   std::vector<float> step_depth_m_;    // quantised depth by disparity step count
+  std::size_t last_projector_rays_ = 0;
 };
 
 }  // namespace cocarry::sim

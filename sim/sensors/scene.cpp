@@ -45,6 +45,12 @@ PartRecord make_part(Mesh mesh, std::vector<Eigen::Vector3f> texture_vertices_m)
     rec.normals.push_back(len > 0.0f ? Eigen::Vector3f(n / len) : Eigen::Vector3f::UnitZ());
   }
   for (const auto& v : mesh.vertices_m) rec.radius_m = std::max(rec.radius_m, v.norm());
+  if (std::find(mesh.textured.begin(), mesh.textured.end(), std::uint8_t{1}) != mesh.textured.end()) {
+    const CheckerTexture& tx = mesh.texture;
+    rec.square_colors.reserve(static_cast<std::size_t>(tx.squares_x) * static_cast<std::size_t>(tx.squares_y));
+    for (int j = 0; j < tx.squares_y; ++j)
+      for (int i = 0; i < tx.squares_x; ++i) rec.square_colors.push_back(texture_square_color(tx, i, j));
+  }
   rec.mesh = std::move(mesh);
   return rec;
 }

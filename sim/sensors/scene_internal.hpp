@@ -24,6 +24,7 @@ struct PartRecord {
   Mesh mesh;                                        // in the part's frame (static: world)
   std::vector<Eigen::Vector3f> normals;             // unit, per triangle, in the mesh frame
   std::vector<Eigen::Vector3f> texture_vertices_m;  // vertices in the frame the texture is defined in
+  std::vector<Rgb8> square_colors;                  // of the texture, row j = i / squares_x (if textured)
   Eigen::Matrix3f R_world_part = Eigen::Matrix3f::Identity();
   unsigned first_tri = 0;
   float radius_m = 0;  // of the vertices about the part's origin (for the drift test)
@@ -89,7 +90,8 @@ inline SurfaceSample surface_at(const SceneImpl& s, unsigned geom_id, unsigned p
     const CheckerTexture& tx = part.mesh.texture;
     const int i = static_cast<int>(std::floor((p.x() - tx.origin_m.x()) / tx.square_m));
     const int j = static_cast<int>(std::floor((p.y() - tx.origin_m.y()) / tx.square_m));
-    if (i >= 0 && j >= 0 && i < tx.squares_x && j < tx.squares_y) out.albedo = texture_square_color(tx, i, j);
+    if (i >= 0 && j >= 0 && i < tx.squares_x && j < tx.squares_y)
+      out.albedo = part.square_colors[static_cast<std::size_t>(j * tx.squares_x + i)];
   }
   return out;
 }

@@ -149,32 +149,43 @@ void print_summary(const char* name, Fixture& f) {
       "\nSummary (%s, %zu triangles, %d threads; best of 5 rounds, same run)\n"
       "  *_ms: wall time per frame; *_cpu_ms: process CPU time per frame (all threads);\n"
       "  raw: the same camera + projector rays as 8-wide coherent packets, nothing else;\n"
-      "  raw_Mrays/s: (camera rays + projector rays) / raw wall time.\n",
+      "  raw_Mrays/s: (camera rays + projector rays) / raw wall time;\n"
+      "  proj_cast: projector rays the frame cast, in %% of raw's (one per hit in range);\n"
+      "  no-cull: the same renderer casting a projector ray for every candidate pixel.\n",
       name, scene.triangle_count(), kThreads);
-  std::printf("%-8s %9s %9s %8s %8s %7s %12s %12s %8s %12s %10s\n", "mode", "frame_ms", "fps", "raw_ms",
-              "raw_fps", "ratio", "frame_cpu_ms", "raw_cpu_ms", "cpu_ratio", "raw_Mrays/s", "target_fps");
+  std::printf("%-15s %9s %9s %8s %8s %7s %12s %12s %8s %12s %9s %10s\n", "mode", "frame_ms", "fps", "raw_ms",
+              "raw_fps", "ratio", "frame_cpu_ms", "raw_cpu_ms", "cpu_ratio", "raw_Mrays/s", "proj_cast",
+              "target_fps");
   double cpu_frame_160 = 0;
   for (const Resolution r : kResolutions) {
-    RgbdRenderer renderer(camera_params(r, kThreads));
-    RgbdFrame frame;
-    const int n = r.w == 160 ? 400 : 30;
-    renderer.render(scene, T_cam, 0, 0, frame);  // warm up
-    std::size_t hits = 0;
-    const auto frame_t =
-        time_per_call([&](int i) { renderer.render(scene, T_cam, 0, std::uint64_t(i), frame); }, n, 5);
-    const auto raw_t =
-        time_per_call([&](int) { hits += renderer.cast_raw_packets(scene, T_cam).camera_hits; }, n, 5);
-    const RgbdRenderer::RawPacketCount count = renderer.cast_raw_packets(scene, T_cam);
-    const std::size_t rays = count.camera_rays + count.projector_rays;
-    const char* target = r.w == 160 ? ">= 2000" : ">= 120";
-    char mode[32];
-    std::snprintf(mode, sizeof mode, "%dx%d", r.w, r.h);
-    std::printf("%-8s %9.4f %9.1f %8.4f %8.1f %7.2f %12.4f %12.4f %8.2f %12.1f %10s\n", mode,
-                1e3 * frame_t.first, 1.0 / frame_t.first, 1e3 * raw_t.first, 1.0 / raw_t.first,
-                frame_t.first / raw_t.first, 1e3 * frame_t.second, 1e3 * raw_t.second,
-                frame_t.second / raw_t.second, 1e-6 * static_cast<double>(rays) / raw_t.first, target);
-    if (r.w == 160) cpu_frame_160 = frame_t.second;
-    benchmark::DoNotOptimize(hits);
+    // The shipped renderer, then one that casts a projector ray per candidate pixel.
+    for (const bool cull : {true, false}) {
+      RgbdRendererParams params = camera_params(r, kThreads);
+      params.cull_projector_rays = cull;
+      RgbdRenderer renderer(params);
+      RgbdFrame frame;
+      const int n = r.w == 160 ? 400 : 30;
+      renderer.render(scene, T_cam, 0, 0, frame);  // warm up
+      std::size_t hits = 0;
+      const auto frame_t =
+          time_per_call([&](int i) { renderer.render(scene, T_cam, 0, std::uint64_t(i), frame); }, n, 5);
+      const auto raw_t =
+          time_per_call([&](int) { hits += renderer.cast_raw_packets(scene, T_cam).camera_hits; }, n, 5);
+      const RgbdRenderer::RawPacketCount count = renderer.cast_raw_packets(scene, T_cam);
+      const std::size_t rays = count.camera_rays + count.projector_rays;
+      const char* target = r.w == 160 ? ">= 2000" : ">= 120";
+      char mode[32];
+      std::snprintf(mode, sizeof mode, "%dx%d%s", r.w, r.h, cull ? "" : " no-cull");
+      std::printf("%-15s %9.4f %9.1f %8.4f %8.1f %7.2f %12.4f %12.4f %8.2f %12.1f %8.1f%% %10s\n", mode,
+                  1e3 * frame_t.first, 1.0 / frame_t.first, 1e3 * raw_t.first, 1.0 / raw_t.first,
+                  frame_t.first / raw_t.first, 1e3 * frame_t.second, 1e3 * raw_t.second,
+                  frame_t.second / raw_t.second, 1e-6 * static_cast<double>(rays) / raw_t.first,
+                  100.0 * static_cast<double>(renderer.last_projector_rays()) /
+                      static_cast<double>(std::max<std::size_t>(1, count.projector_rays)),
+                  cull ? target : "");
+      if (r.w == 160 && cull) cpu_frame_160 = frame_t.second;
+      benchmark::DoNotOptimize(hits);
+    }
   }
   const LaserRenderer s300(sick_s300_params()), chest(chest_laser_params());
   LaserScan scan;
@@ -211,10 +222,20 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("BM_Laser/S300", BM_Laser, false)->Unit(benchmark::kMicrosecond);
   benchmark::RegisterBenchmark("BM_Laser/chest", BM_Laser, true)->Unit(benchmark::kMicrosecond);
   benchmark::RegisterBenchmark("BM_SceneUpdate", BM_SceneUpdate)->Unit(benchmark::kMicrosecond);
+  // --no-summary: the Google Benchmark runs only (for profiling one of them).
+  bool summary = true;
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) == "--no-summary") {
+      summary = false;
+      for (int j = i; j + 1 < argc; ++j) argv[j] = argv[j + 1];
+      --argc;
+      break;
+    }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
+  if (!summary) return 0;
   print_summary("world carry scene, parcours1", fixture());
   print_summary("demo carry scene", demo_fixture());
   return 0;

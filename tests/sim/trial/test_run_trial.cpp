@@ -5,6 +5,8 @@
 #include <cmath>
 #include <set>
 
+#include "sim/sensors/rgbd_renderer.hpp"
+#include "sim/sensors/world_scene.hpp"
 #include "sim/trial/run_trial.hpp"
 
 namespace cocarry::sim {
@@ -188,6 +190,69 @@ TEST(Trial, CarriesTheTableToTheGoalOfParcours1) {
   const std::vector<std::string> nominal = {"wait_partner", "approach", "grasp",   "wait_lift", "lift",
                                             "follow",       "lower",    "release", "done"};
   EXPECT_EQ(phases, nominal);
+}
+
+// The renderer casts a projector ray only where the depth row admits a shadow. Over
+// the poses of a whole carry (robot, table, guide and arms moving, both resolutions)
+// that must give the frames of a ray for every pixel, but for the shadows of occluders
+// that no pixel ray of the row hits (in this carry: the robot's fingers at 160x120,
+// a table corner between two rows; 16 pixels of 207,000 in shadow when measured).
+TEST(Trial, ProjectorRayCullingKeepsTheFramesOfACarry) {
+  class Compare : public TrialObserver {
+   public:
+    void on_frame(const RgbdFrame&, const WorldGroundTruth& truth) override {
+      if (frames_++ % 3 != 0) return;
+      if (!scene_)
+        scene_.emplace(truth);
+      else
+        scene_->update(truth);
+      const bool vga = frames_ % 30 == 1;
+      render(vga ? vga_culled_ : culled_, vga ? vga_cast_all_ : cast_all_, truth);
+      if (vga) return;
+      // Pixels that only the projector shadow takes depth from: the frames have shadows.
+      unshadowed_.render(scene_->scene(), truth.robot.T_world_camera, truth.stamp_s, 0, a_);
+      for (std::size_t i = 0; i < a_.depth_m.size(); ++i) shadowed += a_.depth_m[i] > 0 && b_.depth_m[i] == 0;
+    }
+    int compared = 0, differing_pixels = 0, shadowed = 0;
+    std::size_t rays_culled = 0, rays_all = 0;
+
+   private:
+    static RgbdRendererParams params(int width, int height, bool cull, bool shadows = true) {
+      RgbdRendererParams p;
+      p.kinect.width = width;
+      p.kinect.height = height;
+      p.kinect.shadows = shadows;
+      p.cull_projector_rays = cull;
+      p.threads = 1;
+      return p;
+    }
+    void render(RgbdRenderer& culled, RgbdRenderer& cast_all, const WorldGroundTruth& truth) {
+      culled.render(scene_->scene(), truth.robot.T_world_camera, truth.stamp_s, 0, a_);
+      cast_all.render(scene_->scene(), truth.robot.T_world_camera, truth.stamp_s, 0, b_);
+      ++compared;
+      for (std::size_t i = 0; i < a_.depth_m.size(); ++i) differing_pixels += a_.depth_m[i] != b_.depth_m[i];
+      rays_culled += culled.last_projector_rays();
+      rays_all += cast_all.last_projector_rays();
+    }
+    int frames_ = 0;
+    std::optional<WorldScene> scene_;
+    RgbdRenderer culled_{params(160, 120, true)}, cast_all_{params(160, 120, false)};
+    RgbdRenderer unshadowed_{params(160, 120, true, false)};
+    RgbdRenderer vga_culled_{params(640, 480, true)}, vga_cast_all_{params(640, 480, false)};
+    RgbdFrame a_, b_;
+  } compare;
+  const TrialResult r = run_trial(short_trial(150.0, 1), &compare);
+  EXPECT_TRUE(r.success) << r.failure;
+  std::printf(
+      "compared %d frames: %d pixels differ, %d pixels in projector shadow at 160x120; projector rays cast "
+      "%zu "
+      "of %zu (%.1f %%)\n",
+      compare.compared, compare.differing_pixels, compare.shadowed, compare.rays_culled, compare.rays_all,
+      100.0 * static_cast<double>(compare.rays_culled) / static_cast<double>(compare.rays_all));
+  EXPECT_GT(compare.compared, 300);
+  EXPECT_LE(compare.differing_pixels, compare.shadowed / 5000);
+  EXPECT_GT(compare.shadowed, 100 * compare.compared / 2);
+  EXPECT_LT(compare.rays_culled, compare.rays_all / 3);  // the culling does cull
 }
 
 }  // namespace
