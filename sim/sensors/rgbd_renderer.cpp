@@ -159,52 +159,82 @@ std::size_t RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f
   const int w = kp.width;
   const float min_z = static_cast<float>(kp.min_depth_m), max_z = static_cast<float>(kp.max_depth_m);
   const Eigen::Vector3f light = Eigen::Vector3f(0.3f, 0.2f, 1.0f).normalized();
+  const Eigen::Matrix3f R_camera_world = f.R_world_camera.transpose();
   RTCIntersectContext ctx = coherent_context();
   alignas(64) RTCRayHit16 rh;
   alignas(64) int valid[16];
   int index[16];
+  // Origin, mask and the like are the same for every camera ray; Embree writes only
+  // tfar and the hit fields back.
+  for (int k = 0; k < 16; ++k) {
+    init_ray(rh.ray, k, f.origin_world, f.R_world_camera.col(2), 0.0f, params_.ray_mask);
+    valid[k] = -1;
+  }
   for (int tx = 0; tx < w / kTileW; ++tx) {
     for (int k = 0; k < 16; ++k) {
       const int x = tx * kTileW + (k & 3), y = tile_row * kTileH + (k >> 2);
-      const int idx = y * w + x;
-      index[k] = idx;
+      index[k] = y * w + x;
       const float rx = ray_x_[static_cast<std::size_t>(x)], ry = ray_y_[static_cast<std::size_t>(y)];
       // Direction with unit z in the camera frame, so the hit distance t is the depth.
       const Eigen::Vector3f d = f.R_world_camera * Eigen::Vector3f(rx, ry, 1.0f);
-      init_ray(rh.ray, k, f.origin_world, d, std::numeric_limits<float>::infinity(), params_.ray_mask);
+      rh.ray.dir_x[k] = d.x();
+      rh.ray.dir_y[k] = d.y();
+      rh.ray.dir_z[k] = d.z();
+      rh.ray.tfar[k] = std::numeric_limits<float>::infinity();
       rh.hit.geomID[k] = kInvalid;
       rh.hit.instID[0][k] = kInvalid;
-      valid[k] = -1;
     }
     rtcIntersect16(valid, s.top, &ctx, &rh);
+    // The surface of each lane's hit (a lookup per triangle), then the shading of all
+    // 16 lanes in plain float arrays (vectorised), then the stores.
+    alignas(64) float nx[16], ny[16], nz[16], albedo_r[16], albedo_g[16], albedo_b[16], inv_norm[16];
     for (int k = 0; k < 16; ++k) {
-      const int idx = index[k];
-      std::uint8_t* rgb = out.rgb.data() + 3 * static_cast<std::size_t>(idx);
+      inv_norm[k] = inv_ray_norm_[static_cast<std::size_t>(index[k])];
       if (rh.hit.geomID[k] == kInvalid) {
-        rgb[0] = rgb[1] = rgb[2] = 0;
-        ideal_depth_m_[static_cast<std::size_t>(idx)] = 0.0f;
-        state_[static_cast<std::size_t>(idx)] = kNoDepth;
+        nx[k] = ny[k] = nz[k] = albedo_r[k] = albedo_g[k] = albedo_b[k] = 0.0f;
         continue;
       }
       const detail::SurfaceSample surf =
           detail::surface_at(s, rh.hit.geomID[k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k]);
-      const Eigen::Vector3f d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
-      const float z = rh.ray.tfar[k];
-      const float cos_i = std::abs(surf.normal_world.dot(d)) * inv_ray_norm_[static_cast<std::size_t>(idx)];
+      nx[k] = surf.normal_world.x();
+      ny[k] = surf.normal_world.y();
+      nz[k] = surf.normal_world.z();
+      albedo_r[k] = static_cast<float>(surf.albedo.r);
+      albedo_g[k] = static_cast<float>(surf.albedo.g);
+      albedo_b[k] = static_cast<float>(surf.albedo.b);
+    }
+    alignas(64) float cos_i[16], red[16], green[16], blue[16], facing_sign[16];
+    for (int k = 0; k < 16; ++k) {
+      const float dn = nx[k] * rh.ray.dir_x[k] + ny[k] * rh.ray.dir_y[k] + nz[k] * rh.ray.dir_z[k];
+      cos_i[k] = std::abs(dn) * inv_norm[k];
       // Simple shading: ambient, a fixed light from above and a head lamp term.
-      const float shade = 0.35f + 0.35f * std::abs(surf.normal_world.dot(light)) + 0.3f * cos_i;
-      rgb[0] = static_cast<std::uint8_t>(static_cast<float>(surf.albedo.r) * shade);
-      rgb[1] = static_cast<std::uint8_t>(static_cast<float>(surf.albedo.g) * shade);
-      rgb[2] = static_cast<std::uint8_t>(static_cast<float>(surf.albedo.b) * shade);
-      ideal_depth_m_[static_cast<std::size_t>(idx)] = z;
-      cos_incidence_[static_cast<std::size_t>(idx)] = cos_i;
-      // Toward the camera: the ray (rx, ry, 1) meets it from the front.
-      const Eigen::Vector3f n_camera = f.R_world_camera.transpose() * surf.normal_world;
-      const float facing = n_camera.x() * ray_x_[static_cast<std::size_t>(idx % w)] +
-                           n_camera.y() * ray_y_[static_cast<std::size_t>(idx / w)] + n_camera.z();
-      normal_camera_[static_cast<std::size_t>(idx)] = facing > 0.0f ? -n_camera : n_camera;
-      const bool candidate = z >= min_z && z <= max_z && cos_i >= f.cos_max_incidence;
-      state_[static_cast<std::size_t>(idx)] = candidate ? kCandidate : kNoDepth;
+      const float shade = 0.35f +
+                          0.35f * std::abs(nx[k] * light.x() + ny[k] * light.y() + nz[k] * light.z()) +
+                          0.3f * cos_i[k];
+      red[k] = albedo_r[k] * shade;
+      green[k] = albedo_g[k] * shade;
+      blue[k] = albedo_b[k] * shade;
+      facing_sign[k] = dn > 0.0f ? -1.0f : 1.0f;  // the normal toward the camera
+    }
+    for (int k = 0; k < 16; ++k) {
+      const auto idx = static_cast<std::size_t>(index[k]);
+      std::uint8_t* rgb = out.rgb.data() + 3 * idx;
+      rgb[0] = static_cast<std::uint8_t>(red[k]);
+      rgb[1] = static_cast<std::uint8_t>(green[k]);
+      rgb[2] = static_cast<std::uint8_t>(blue[k]);
+      if (rh.hit.geomID[k] == kInvalid) {
+        ideal_depth_m_[idx] = 0.0f;
+        state_[idx] = kNoDepth;
+        continue;
+      }
+      const float z = rh.ray.tfar[k];
+      ideal_depth_m_[idx] = z;
+      cos_incidence_[idx] = cos_i[k];
+      const bool candidate = z >= min_z && z <= max_z && cos_i[k] >= f.cos_max_incidence;
+      state_[idx] = candidate ? kCandidate : kNoDepth;
+      // The projector culling's plane test needs the candidates' normals.
+      if (candidate)
+        normal_camera_[idx] = facing_sign[k] * (R_camera_world * Eigen::Vector3f(nx[k], ny[k], nz[k]));
     }
   }
   return kp.shadows ? cast_projector_rays(scene, f, tile_row) : 0;
