@@ -40,6 +40,41 @@ TEST(WorldScene, CameraSeesTheTableTopAtItsTruePose) {
   EXPECT_NEAR(d, z, 0.01 + kinect_depth_step_m(z, p.kinect));
 }
 
+// The projector rays are cast only where the depth row admits a shadow; on the demo
+// carry (table, arms, walking legs; both resolutions) the frames are those of a ray
+// for every pixel. (A carry in the world: Trial.ProjectorRayCullingKeepsTheFramesOfACarry.)
+TEST(WorldScene, ProjectorRayCullingKeepsTheFrames) {
+  WorldScene world(make_demo_carry_world(0.0));
+  for (const int width : {160, 640}) {
+    RgbdRendererParams p;
+    p.kinect.width = width;
+    p.kinect.height = width * 3 / 4;
+    RgbdRenderer culled(p);
+    p.cull_projector_rays = false;
+    RgbdRenderer cast_all(p);
+    p.kinect.shadows = false;
+    RgbdRenderer unshadowed(p);
+    RgbdFrame a, b, c;
+    std::size_t rays_culled = 0, rays_all = 0;
+    int shadowed = 0;
+    for (int k = 0; k < 8; ++k) {
+      const WorldGroundTruth gt = make_demo_carry_world(0.5 * k);
+      world.update(gt);
+      culled.render(world.scene(), gt.robot.T_world_camera, 0, std::uint64_t(k), a);
+      cast_all.render(world.scene(), gt.robot.T_world_camera, 0, std::uint64_t(k), b);
+      unshadowed.render(world.scene(), gt.robot.T_world_camera, 0, std::uint64_t(k), c);
+      for (std::size_t i = 0; i < a.depth_m.size(); ++i) {
+        ASSERT_EQ(a.depth_m[i], b.depth_m[i]) << width << " px, frame " << k << ", pixel " << i;
+        shadowed += c.depth_m[i] > 0 && b.depth_m[i] == 0;
+      }
+      rays_culled += culled.last_projector_rays();
+      rays_all += cast_all.last_projector_rays();
+    }
+    EXPECT_GT(shadowed, 8 * width / 4) << "the frames have projector shadows";
+    EXPECT_LT(rays_culled, rays_all / 4) << width;
+  }
+}
+
 TEST(WorldScene, MovingTheWorldMovesTheBodies) {
   WorldGroundTruth gt = make_demo_carry_world(0.0);
   WorldScene world(gt);
