@@ -131,6 +131,11 @@ RgbdRenderer::RgbdRenderer(const RgbdRendererParams& params) : params_(params) {
     const double cdf = sigma_px > 0 ? 0.5 * std::erfc(-edge_px / (sigma_px * std::numbers::sqrt2)) : 0.5;
     lateral_thresholds_[static_cast<std::size_t>(i)] = static_cast<std::uint32_t>(std::lround(cdf * 65536.0));
   }
+  // Both offsets 0 in at least 90 % of the pixels: a branch on that is well predicted.
+  const double p_zero =
+      static_cast<double>(lateral_thresholds_[kMaxLateralShift] - lateral_thresholds_[kMaxLateralShift - 1]) /
+      65536.0;
+  lateral_mostly_zero_ = p_zero * p_zero >= 0.9;
   // Depth of each disparity step count, the same float division as the fallback in
   // finish_row, down to half the minimum depth (noise rarely reaches below).
   const float fb_per_step = static_cast<float>(k.ir_focal_px * k.baseline_m / k.disparity_step_px);
@@ -342,14 +347,20 @@ void RgbdRenderer::finish_row(const FrameSetup& f, int y, RgbdFrame& out) {
       const std::uint64_t key = noise_key(f.frame_noise_key, idx, 0);
       const auto ux = static_cast<std::uint32_t>(key & 0xffff),
                  uy = static_cast<std::uint32_t>((key >> 16) & 0xffff);
-      int dx = -kMaxLateralShift, dy = -kMaxLateralShift;
-      for (std::uint32_t t : lateral_thresholds_) {
-        dx += ux >= t;
-        dy += uy >= t;
+      // Offset 0 on both axes (most pixels when sigma is well under a pixel, as at
+      // 160x120): the same result without the table walk.
+      const std::uint32_t zero_lo = lateral_thresholds_[kMaxLateralShift - 1],
+                          zero_width = lateral_thresholds_[kMaxLateralShift] - zero_lo;
+      if (!lateral_mostly_zero_ || ux - zero_lo >= zero_width || uy - zero_lo >= zero_width) {
+        int dx = -kMaxLateralShift, dy = -kMaxLateralShift;
+        for (std::uint32_t t : lateral_thresholds_) {
+          dx += ux >= t;
+          dy += uy >= t;
+        }
+        sx = std::clamp(x + dx, 0, w - 1);
+        sy = std::clamp(y + dy, 0, h - 1);
+        src = static_cast<std::size_t>(sy * w + sx);
       }
-      sx = std::clamp(x + dx, 0, w - 1);
-      sy = std::clamp(y + dy, 0, h - 1);
-      src = static_cast<std::size_t>(sy * w + sx);
     }
     if (state_[src] != kCandidate) continue;
     const float z = ideal_depth_m_[src];

@@ -87,6 +87,7 @@ class RgbdRenderer {
   std::vector<float> inv_ray_norm_;             // per pixel: 1 / |(x, y, 1)| of its ray
   static constexpr int kMaxLateralShift = 3;    // px; beyond is clipped
   bool lateral_ = false;
+  bool lateral_mostly_zero_ = false;  // sigma well under a pixel: offset 0 on most pixels
   std::array<std::uint32_t, 2 * kMaxLateralShift> lateral_thresholds_{};
   static constexpr int kIncidenceLutMax = 1024;
   std::vector<float> incidence_term_;  // indexed by round(cos(theta) * kIncidenceLutMax)
