@@ -74,6 +74,9 @@ struct RgbdRenderer::FrameSetup {
   float projector_b_m = 0;  // projector x in the camera frame
   float cull_margin = 0;    // one pixel
   float cull_edge = 0;      // a_p at or beyond which the segment leaves the image too far out
+  // Every candidate faces the projector too (its incidence limit leaves room for the
+  // baseline's angle at the minimum depth): no test for surfaces facing away.
+  bool projector_sees_candidates = false;
 };
 
 CameraIntrinsics kinect_intrinsics(const KinectParams& p) {
@@ -107,7 +110,7 @@ RgbdRenderer::RgbdRenderer(const RgbdRendererParams& params) : params_(params) {
   const std::size_t n = static_cast<std::size_t>(k.width) * static_cast<std::size_t>(k.height);
   ideal_depth_m_.assign(n, 0.0f);
   cos_incidence_.assign(n, 0.0f);
-  normal_camera_.assign(n, Eigen::Vector3f::Zero());
+  candidate_hit_.assign(n, HitId{});
   state_.assign(n, kNoDepth);
   ray_x_.resize(static_cast<std::size_t>(k.width));
   ray_y_.resize(static_cast<std::size_t>(k.height));
@@ -164,7 +167,6 @@ std::size_t RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f
   const int w = kp.width;
   const float min_z = static_cast<float>(kp.min_depth_m), max_z = static_cast<float>(kp.max_depth_m);
   const Eigen::Vector3f light = Eigen::Vector3f(0.3f, 0.2f, 1.0f).normalized();
-  const Eigen::Matrix3f R_camera_world = f.R_world_camera.transpose();
   RTCIntersectContext ctx = coherent_context();
   alignas(64) RTCRayHit16 rh;
   alignas(64) int valid[16];
@@ -208,7 +210,7 @@ std::size_t RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f
       albedo_g[k] = static_cast<float>(surf.albedo.g);
       albedo_b[k] = static_cast<float>(surf.albedo.b);
     }
-    alignas(64) float cos_i[16], red[16], green[16], blue[16], facing_sign[16];
+    alignas(64) float cos_i[16], red[16], green[16], blue[16];
     for (int k = 0; k < 16; ++k) {
       const float dn = nx[k] * rh.ray.dir_x[k] + ny[k] * rh.ray.dir_y[k] + nz[k] * rh.ray.dir_z[k];
       cos_i[k] = std::abs(dn) * inv_norm[k];
@@ -219,7 +221,6 @@ std::size_t RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f
       red[k] = albedo_r[k] * shade;
       green[k] = albedo_g[k] * shade;
       blue[k] = albedo_b[k] * shade;
-      facing_sign[k] = dn > 0.0f ? -1.0f : 1.0f;  // the normal toward the camera
     }
     for (int k = 0; k < 16; ++k) {
       const auto idx = static_cast<std::size_t>(index[k]);
@@ -237,12 +238,23 @@ std::size_t RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f
       cos_incidence_[idx] = cos_i[k];
       const bool candidate = z >= min_z && z <= max_z && cos_i[k] >= f.cos_max_incidence;
       state_[idx] = candidate ? kCandidate : kNoDepth;
-      // The projector culling's plane test needs the candidates' normals.
-      if (candidate)
-        normal_camera_[idx] = facing_sign[k] * (R_camera_world * Eigen::Vector3f(nx[k], ny[k], nz[k]));
+      // For the projector culling's plane test, which needs a normal now and then.
+      if (candidate) candidate_hit_[idx] = {rh.hit.geomID[k], rh.hit.primID[k]};
     }
   }
   return kp.shadows ? cast_projector_rays(scene, f, tile_row) : 0;
+}
+
+// The world normal of a candidate's hit turned into the camera frame, toward the camera:
+// what the shading saw (the same expressions, so the same floats).
+Eigen::Vector3f RgbdRenderer::normal_toward_camera(const detail::SceneImpl& s, const FrameSetup& f, HitId hit,
+                                                   float rx, float ry) const {
+  const detail::PartRecord& part = *s.triangle_parts[hit.geom][hit.prim];
+  const Eigen::Vector3f n = part.R_world_part * part.normals[hit.prim - part.first_tri];
+  const Eigen::Vector3f d = f.R_world_camera * Eigen::Vector3f(rx, ry, 1.0f);
+  const float dn = n.x() * d.x() + n.y() * d.y() + n.z() * d.z();
+  const Eigen::Vector3f n_camera = f.R_world_camera.transpose() * n;
+  return dn > 0.0f ? Eigen::Vector3f(-n_camera) : n_camera;
 }
 
 // Projector rays of a tile row's candidates, 16 to a packet, only where a shadow is
@@ -300,13 +312,16 @@ std::size_t RgbdRenderer::cast_projector_rays(const Scene& scene, const FrameSet
         if (!needed) {
           // P and its tangent plane n.(X - P) = 0, n toward the camera.
           const Eigen::Vector3f p(z * rx, z * ry, z);
-          const Eigen::Vector3f& n = normal_camera_[idx];
-          needed = n.x() * (b - p.x()) - n.y() * p.y() - n.z() * p.z() <= 0.0f;  // faces away
+          const auto normal = [&] { return normal_toward_camera(s, f, candidate_hit_[idx], rx, ry); };
+          if (!f.projector_sees_candidates) {
+            const Eigen::Vector3f n = normal();
+            needed = n.x() * (b - p.x()) - n.y() * p.y() - n.z() * p.z() <= 0.0f;  // faces away
+          }
           const auto occludes = [&](float ap_k, int k) {
             if (ap_k > ap + f.cull_margin) return false;
             const float zk = ideal_depth_m_[idx + static_cast<std::size_t>(k)];
             const Eigen::Vector3f q(zk * ray_x_[static_cast<std::size_t>(x + k)], zk * ry, zk);
-            return n.dot(q - p) > kPlaneTolerance * z;
+            return normal().dot(q - p) > kPlaneTolerance * z;
           };
           needed = needed || occludes(ap1, 1) || occludes(ap2, 2);
         }
@@ -419,6 +434,9 @@ void RgbdRenderer::render(const Scene& scene, const Eigen::Isometry3d& T_world_c
   f.cull_projector_rays =
       params_.cull_projector_rays && kp.projector_x_m > 0 && kp.projector_y_m == 0 && kp.projector_z_m == 0;
   f.cull_margin = static_cast<float>(1.0 / intrinsics_.fx);
+  f.projector_sees_candidates =
+      kp.max_incidence_rad + std::asin(std::min(1.0, std::abs(kp.projector_x_m) / kp.min_depth_m)) <
+      std::numbers::pi / 2;
   const double right_edge = (kp.width - 0.5 - intrinsics_.cx) / intrinsics_.fx;
   f.cull_edge = static_cast<float>(right_edge - kp.projector_x_m / params_.projector_cull_near_m);
 

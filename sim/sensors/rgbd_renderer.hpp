@@ -69,9 +69,14 @@ class RgbdRenderer {
 
  private:
   struct FrameSetup;
+  struct HitId {  // Embree's geometry and primitive ids of a hit
+    unsigned geom = 0, prim = 0;
+  };
   // Both return the number of projector rays cast.
   std::size_t trace_tile_row(const Scene& scene, const FrameSetup& f, int tile_row, RgbdFrame& out);
   std::size_t cast_projector_rays(const Scene& scene, const FrameSetup& f, int tile_row);
+  Eigen::Vector3f normal_toward_camera(const detail::SceneImpl& s, const FrameSetup& f, HitId hit, float rx,
+                                       float ry) const;
   void finish_row(const FrameSetup& f, int row, RgbdFrame& out);
   void raw_tile_row(const Scene& scene, const FrameSetup& f, int tile_row, RawPacketCount& count);
 
@@ -81,11 +86,11 @@ class RgbdRenderer {
   // Workspace, one entry per pixel, sized once.
   std::vector<float> ideal_depth_m_;  // 0 = no surface
   std::vector<float> cos_incidence_;
-  std::vector<Eigen::Vector3f> normal_camera_;  // of the surface hit, facing the camera
-  std::vector<std::uint8_t> state_;             // 0 = no depth, 1 = candidate, 2 = projector shadow
-  std::vector<float> ray_x_, ray_y_;            // normalised image coordinates per column / row
-  std::vector<float> inv_ray_norm_;             // per pixel: 1 / |(x, y, 1)| of its ray
-  static constexpr int kMaxLateralShift = 3;    // px; beyond is clipped
+  std::vector<HitId> candidate_hit_;          // Embree's ids of each candidate pixel's hit
+  std::vector<std::uint8_t> state_;           // 0 = no depth, 1 = candidate, 2 = projector shadow
+  std::vector<float> ray_x_, ray_y_;          // normalised image coordinates per column / row
+  std::vector<float> inv_ray_norm_;           // per pixel: 1 / |(x, y, 1)| of its ray
+  static constexpr int kMaxLateralShift = 3;  // px; beyond is clipped
   bool lateral_ = false;
   bool lateral_mostly_zero_ = false;  // sigma well under a pixel: offset 0 on most pixels
   std::array<std::uint32_t, 2 * kMaxLateralShift> lateral_thresholds_{};
