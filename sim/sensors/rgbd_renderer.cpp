@@ -134,6 +134,24 @@ RgbdRenderer::RgbdRenderer(const RgbdRendererParams& params) : params_(params) {
     const double cdf = sigma_px > 0 ? 0.5 * std::erfc(-edge_px / (sigma_px * std::numbers::sqrt2)) : 0.5;
     lateral_thresholds_[static_cast<std::size_t>(i)] = static_cast<std::uint32_t>(std::lround(cdf * 65536.0));
   }
+  // The offset of a uniform u is -k plus the thresholds <= u. Per 256-wide bucket of u:
+  // that count at the bucket's start and the one threshold inside it (if more than
+  // one, the walk decides).
+  for (std::uint32_t b = 0; b < 256; ++b) {
+    const std::uint32_t lo = b << 8, hi = lo + 255;
+    LateralBucket& e = lateral_buckets_[b];
+    e.offset = -kMaxLateralShift;
+    int inside = 0;
+    for (std::uint32_t t : lateral_thresholds_) {
+      if (t <= lo)
+        ++e.offset;
+      else if (t <= hi) {
+        e.threshold = t;
+        ++inside;
+      }
+    }
+    if (inside > 1) e.threshold = LateralBucket::kWalk;
+  }
   // Both offsets 0 in at least 90 % of the pixels: a branch on that is well predicted.
   const double p_zero =
       static_cast<double>(lateral_thresholds_[kMaxLateralShift] - lateral_thresholds_[kMaxLateralShift - 1]) /
@@ -342,6 +360,14 @@ std::size_t RgbdRenderer::cast_projector_rays(const Scene& scene, const FrameSet
   return cast_rays;
 }
 
+int RgbdRenderer::lateral_offset(std::uint32_t u) const {
+  const LateralBucket& e = lateral_buckets_[u >> 8];
+  if (e.threshold != LateralBucket::kWalk) return e.offset + (u >= e.threshold);
+  int offset = -kMaxLateralShift;
+  for (std::uint32_t t : lateral_thresholds_) offset += u >= t;
+  return offset;
+}
+
 void RgbdRenderer::finish_row(const FrameSetup& f, int y, RgbdFrame& out) {
   const KinectParams& kp = params_.kinect;
   const int w = kp.width, h = kp.height;
@@ -358,7 +384,7 @@ void RgbdRenderer::finish_row(const FrameSetup& f, int y, RgbdFrame& out) {
       // Lateral noise: the pixel reports the depth measured at a jittered image
       // position, rounded to the nearest traced pixel, so depth edges wander while the
       // colour image stays put. The rounded Gaussian offset comes straight from 16-bit
-      // uniforms and a threshold table (no float maths, no branch).
+      // uniforms and a threshold table (no float maths).
       const std::uint64_t key = noise_key(f.frame_noise_key, idx, 0);
       const auto ux = static_cast<std::uint32_t>(key & 0xffff),
                  uy = static_cast<std::uint32_t>((key >> 16) & 0xffff);
@@ -367,11 +393,7 @@ void RgbdRenderer::finish_row(const FrameSetup& f, int y, RgbdFrame& out) {
       const std::uint32_t zero_lo = lateral_thresholds_[kMaxLateralShift - 1],
                           zero_width = lateral_thresholds_[kMaxLateralShift] - zero_lo;
       if (!lateral_mostly_zero_ || ux - zero_lo >= zero_width || uy - zero_lo >= zero_width) {
-        int dx = -kMaxLateralShift, dy = -kMaxLateralShift;
-        for (std::uint32_t t : lateral_thresholds_) {
-          dx += ux >= t;
-          dy += uy >= t;
-        }
+        const int dx = lateral_offset(ux), dy = lateral_offset(uy);
         sx = std::clamp(x + dx, 0, w - 1);
         sy = std::clamp(y + dy, 0, h - 1);
         src = static_cast<std::size_t>(sy * w + sx);

@@ -94,6 +94,13 @@ class RgbdRenderer {
   bool lateral_ = false;
   bool lateral_mostly_zero_ = false;  // sigma well under a pixel: offset 0 on most pixels
   std::array<std::uint32_t, 2 * kMaxLateralShift> lateral_thresholds_{};
+  struct LateralBucket {
+    static constexpr std::uint32_t kWalk = 0xffffffffu;  // two thresholds or more inside
+    int offset = 0;                                      // at the bucket's first u
+    std::uint32_t threshold = 1u << 16;                  // the one inside (none: beyond every u)
+  };
+  std::array<LateralBucket, 256> lateral_buckets_{};  // by u >> 8
+  int lateral_offset(std::uint32_t u) const;          // u: a 16-bit uniform; px
   static constexpr int kIncidenceLutMax = 1024;
   std::vector<float> incidence_term_;  // indexed by round(cos(theta) * kIncidenceLutMax)
   std::vector<float> step_depth_m_;    // quantised depth by disparity step count
