@@ -72,7 +72,7 @@ struct RgbdRenderer::FrameSetup {
   // Projector-ray culling (cast_projector_row); all in normalised image units.
   bool cull_projector_rays = false;
   float projector_b_m = 0;  // projector x in the camera frame
-  float cull_margin = 0;    // one pixel
+  float cull_margin = 0;    // just under one pixel
   float cull_edge = 0;      // a_p at or beyond which the segment leaves the image too far out
   // Every candidate faces the projector too (its incidence limit leaves room for the
   // baseline's angle at the minimum depth): no test for surfaces facing away.
@@ -330,9 +330,15 @@ std::size_t RgbdRenderer::cast_projector_rays(const Scene& scene, const FrameSet
         if (!needed) {
           // P and its tangent plane n.(X - P) = 0, n toward the camera.
           const Eigen::Vector3f p(z * rx, z * ry, z);
-          const auto normal = [&] { return normal_toward_camera(s, f, candidate_hit_[idx], rx, ry); };
+          Eigen::Vector3f n;  // looked up once, when first needed
+          bool have_normal = false;
+          const auto normal = [&]() -> const Eigen::Vector3f& {
+            if (!have_normal) n = normal_toward_camera(s, f, candidate_hit_[idx], rx, ry);
+            have_normal = true;
+            return n;
+          };
           if (!f.projector_sees_candidates) {
-            const Eigen::Vector3f n = normal();
+            normal();
             needed = n.x() * (b - p.x()) - n.y() * p.y() - n.z() * p.z() <= 0.0f;  // faces away
           }
           const auto occludes = [&](float ap_k, int k) {
@@ -455,7 +461,8 @@ void RgbdRenderer::render(const Scene& scene, const Eigen::Isometry3d& T_world_c
   f.projector_b_m = static_cast<float>(kp.projector_x_m);
   f.cull_projector_rays =
       params_.cull_projector_rays && kp.projector_x_m > 0 && kp.projector_y_m == 0 && kp.projector_z_m == 0;
-  f.cull_margin = static_cast<float>(1.0 / intrinsics_.fx);
+  // Just under a pixel: a neighbour at the same depth (ap one pixel up) is not tested.
+  f.cull_margin = static_cast<float>(0.999 / intrinsics_.fx);
   f.projector_sees_candidates =
       kp.max_incidence_rad + std::asin(std::min(1.0, std::abs(kp.projector_x_m) / kp.min_depth_m)) <
       std::numbers::pi / 2;

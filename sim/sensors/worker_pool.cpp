@@ -1,9 +1,31 @@
 #include "sim/sensors/worker_pool.hpp"
 
+#include <chrono>
 #include <stdexcept>
 #include <string>
 
 namespace cocarry::sim {
+
+namespace {
+
+// A frame's passes follow each other within microseconds, and a futex wake-up takes
+// tens of them on a loaded or virtual machine: spin this long before sleeping.
+constexpr auto kSpinBeforeSleep = std::chrono::microseconds(50);
+
+// Spins until pred() or kSpinBeforeSleep has passed; returns pred().
+template <class Pred>
+bool spin_until(Pred pred) {
+  const auto until = std::chrono::steady_clock::now() + kSpinBeforeSleep;
+  for (;;) {
+    for (int i = 0; i < 32; ++i) {
+      if (pred()) return true;
+      __builtin_ia32_pause();
+    }
+    if (std::chrono::steady_clock::now() >= until) return pred();
+  }
+}
+
+}  // namespace
 
 WorkerPool::WorkerPool(int threads) : threads_(threads) {
   if (threads < 1)
@@ -57,13 +79,14 @@ void WorkerPool::run_impl(int chunks, void* ctx, Trampoline fn) {
   generation_.store(gen);
   generation_.notify_all();
   drain(gen);
+  if (spin_until([&] { return done_.load() == chunks; })) return;
   for (int d = done_.load(); d != chunks; d = done_.load()) done_.wait(d);
 }
 
 void WorkerPool::worker_loop() {
   std::uint32_t seen = 0;
   for (;;) {
-    generation_.wait(seen);
+    if (!spin_until([&] { return generation_.load() != seen; })) generation_.wait(seen);
     seen = generation_.load();
     if (stop_.load()) return;
     drain(seen);

@@ -3,7 +3,8 @@
 // every chunk in [0, chunks), spread over the workers and the calling thread, and
 // returns when all chunks are done. Completion counts chunks, not workers, so a worker
 // that wakes late (a loaded machine) never delays the caller: it finds no work left.
-// No allocation per run; idle workers sleep on a futex (std::atomic::wait).
+// No allocation per run; idle workers spin for 50 us, then sleep on a futex
+// (std::atomic::wait).
 
 #include <atomic>
 #include <cstdint>
