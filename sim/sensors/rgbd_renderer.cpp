@@ -125,37 +125,11 @@ RgbdRenderer::RgbdRenderer(const RgbdRendererParams& params) : params_(params) {
       inv_ray_norm_[static_cast<std::size_t>(y * k.width + x)] =
           static_cast<float>(1.0 / std::sqrt(rx * rx + ry * ry + 1.0));
     }
-  // Offsets -k..k px of the rounded lateral jitter N(0, sigma): offset i is drawn when
-  // a 16-bit uniform lies between thresholds i-1 and i, at Phi((i - k - 1/2) / sigma).
   const double sigma_px = k.lateral_sigma_640_px * k.width / 640.0;
   lateral_ = k.noise && sigma_px > 0;
-  for (int i = 0; i < 2 * kMaxLateralShift; ++i) {
-    const double edge_px = i - kMaxLateralShift + 0.5;
-    const double cdf = sigma_px > 0 ? 0.5 * std::erfc(-edge_px / (sigma_px * std::numbers::sqrt2)) : 0.5;
-    lateral_thresholds_[static_cast<std::size_t>(i)] = static_cast<std::uint32_t>(std::lround(cdf * 65536.0));
-  }
-  // The offset of a uniform u is -k plus the thresholds <= u. Per 256-wide bucket of u:
-  // that count at the bucket's start and the one threshold inside it (if more than
-  // one, the walk decides).
-  for (std::uint32_t b = 0; b < 256; ++b) {
-    const std::uint32_t lo = b << 8, hi = lo + 255;
-    LateralBucket& e = lateral_buckets_[b];
-    e.offset = -kMaxLateralShift;
-    int inside = 0;
-    for (std::uint32_t t : lateral_thresholds_) {
-      if (t <= lo)
-        ++e.offset;
-      else if (t <= hi) {
-        e.threshold = t;
-        ++inside;
-      }
-    }
-    if (inside > 1) e.threshold = LateralBucket::kWalk;
-  }
+  lateral_offset_ = RoundedGaussianOffset(sigma_px);
   // Both offsets 0 in at least 90 % of the pixels: a branch on that is well predicted.
-  const double p_zero =
-      static_cast<double>(lateral_thresholds_[kMaxLateralShift] - lateral_thresholds_[kMaxLateralShift - 1]) /
-      65536.0;
+  const double p_zero = static_cast<double>(lateral_offset_.zero_width()) / 65536.0;
   lateral_mostly_zero_ = p_zero * p_zero >= 0.9;
   // Depth of each disparity step count, the same float division as the fallback in
   // finish_row, down to half the minimum depth (noise rarely reaches below).
@@ -366,14 +340,6 @@ std::size_t RgbdRenderer::cast_projector_rays(const Scene& scene, const FrameSet
   return cast_rays;
 }
 
-int RgbdRenderer::lateral_offset(std::uint32_t u) const {
-  const LateralBucket& e = lateral_buckets_[u >> 8];
-  if (e.threshold != LateralBucket::kWalk) return e.offset + (u >= e.threshold);
-  int offset = -kMaxLateralShift;
-  for (std::uint32_t t : lateral_thresholds_) offset += u >= t;
-  return offset;
-}
-
 void RgbdRenderer::finish_row(const FrameSetup& f, int y, RgbdFrame& out) {
   const KinectParams& kp = params_.kinect;
   const int w = kp.width, h = kp.height;
@@ -390,16 +356,15 @@ void RgbdRenderer::finish_row(const FrameSetup& f, int y, RgbdFrame& out) {
       // Lateral noise: the pixel reports the depth measured at a jittered image
       // position, rounded to the nearest traced pixel, so depth edges wander while the
       // colour image stays put. The rounded Gaussian offset comes straight from 16-bit
-      // uniforms and a threshold table (no float maths).
+      // uniforms (no float maths).
       const std::uint64_t key = noise_key(f.frame_noise_key, idx, 0);
       const auto ux = static_cast<std::uint32_t>(key & 0xffff),
                  uy = static_cast<std::uint32_t>((key >> 16) & 0xffff);
       // Offset 0 on both axes (most pixels when sigma is well under a pixel, as at
-      // 160x120): the same result without the table walk.
-      const std::uint32_t zero_lo = lateral_thresholds_[kMaxLateralShift - 1],
-                          zero_width = lateral_thresholds_[kMaxLateralShift] - zero_lo;
-      if (!lateral_mostly_zero_ || ux - zero_lo >= zero_width || uy - zero_lo >= zero_width) {
-        const int dx = lateral_offset(ux), dy = lateral_offset(uy);
+      // 160x120): the same result without the table.
+      const std::uint32_t zero_from = lateral_offset_.zero_from(), zero_width = lateral_offset_.zero_width();
+      if (!lateral_mostly_zero_ || ux - zero_from >= zero_width || uy - zero_from >= zero_width) {
+        const int dx = lateral_offset_(ux), dy = lateral_offset_(uy);
         sx = std::clamp(x + dx, 0, w - 1);
         sy = std::clamp(y + dy, 0, h - 1);
         src = static_cast<std::size_t>(sy * w + sx);

@@ -16,6 +16,7 @@
 
 #include "core/devices/devices.hpp"
 #include "sim/sensors/kinect_model.hpp"
+#include "sim/sensors/pixel_noise.hpp"
 #include "sim/sensors/scene.hpp"
 
 namespace cocarry::sim {
@@ -86,21 +87,13 @@ class RgbdRenderer {
   // Workspace, one entry per pixel, sized once.
   std::vector<float> ideal_depth_m_;  // 0 = no surface
   std::vector<float> cos_incidence_;
-  std::vector<HitId> candidate_hit_;          // Embree's ids of each candidate pixel's hit
-  std::vector<std::uint8_t> state_;           // 0 = no depth, 1 = candidate, 2 = projector shadow
-  std::vector<float> ray_x_, ray_y_;          // normalised image coordinates per column / row
-  std::vector<float> inv_ray_norm_;           // per pixel: 1 / |(x, y, 1)| of its ray
-  static constexpr int kMaxLateralShift = 3;  // px; beyond is clipped
+  std::vector<HitId> candidate_hit_;  // Embree's ids of each candidate pixel's hit
+  std::vector<std::uint8_t> state_;   // 0 = no depth, 1 = candidate, 2 = projector shadow
+  std::vector<float> ray_x_, ray_y_;  // normalised image coordinates per column / row
+  std::vector<float> inv_ray_norm_;   // per pixel: 1 / |(x, y, 1)| of its ray
   bool lateral_ = false;
   bool lateral_mostly_zero_ = false;  // sigma well under a pixel: offset 0 on most pixels
-  std::array<std::uint32_t, 2 * kMaxLateralShift> lateral_thresholds_{};
-  struct LateralBucket {
-    static constexpr std::uint32_t kWalk = 0xffffffffu;  // two thresholds or more inside
-    int offset = 0;                                      // at the bucket's first u
-    std::uint32_t threshold = 1u << 16;                  // the one inside (none: beyond every u)
-  };
-  std::array<LateralBucket, 256> lateral_buckets_{};  // by u >> 8
-  int lateral_offset(std::uint32_t u) const;          // u: a 16-bit uniform; px
+  RoundedGaussianOffset lateral_offset_;
   static constexpr int kIncidenceLutMax = 1024;
   std::vector<float> incidence_term_;  // indexed by round(cos(theta) * kIncidenceLutMax)
   std::vector<float> step_depth_m_;    // quantised depth by disparity step count

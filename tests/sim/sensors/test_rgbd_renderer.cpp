@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "sim/sensors/mesh.hpp"
+#include "sim/sensors/pixel_noise.hpp"
 #include "sim/sensors/rgbd_renderer.hpp"
 #include "sim/sensors/scene.hpp"
 
@@ -197,6 +198,31 @@ TEST(RgbdRenderer, AxialNoiseGrowsWithIncidenceAsTheModelSays) {
     spread.push_back(std::sqrt(sum2 / count));
   }
   EXPECT_GT(spread[1], 1.3 * spread[0]);
+}
+
+// The bucket table gives the offset of the thresholds' definition for every 16-bit
+// uniform, and the offsets are the rounded Gaussian's: P(offset = i) = Phi((i + 1/2) /
+// sigma) - Phi((i - 1/2) / sigma), the tails clipped into +-kMax.
+TEST(RoundedGaussianOffset, TableMatchesTheThresholdsAndTheGaussian) {
+  for (const double sigma : {0.0, 0.2, 0.8, 1.6, 4.0}) {
+    const RoundedGaussianOffset offset(sigma);
+    std::map<int, int> count;
+    for (std::uint32_t u = 0; u < 65536; ++u) {
+      ASSERT_EQ(offset(u), offset.by_thresholds(u)) << "sigma " << sigma << ", u " << u;
+      ++count[offset(u)];
+      if (u - offset.zero_from() < offset.zero_width()) {
+        ASSERT_EQ(offset(u), 0) << u;
+      }
+    }
+    const auto phi = [&](double x) {
+      return sigma > 0 ? 0.5 * std::erfc(-x / (sigma * std::numbers::sqrt2)) : (x > 0 ? 1.0 : 0.0);
+    };
+    const int k = RoundedGaussianOffset::kMax;
+    for (int i = -k; i <= k; ++i) {
+      const double p = (i == k ? 1.0 : phi(i + 0.5)) - (i == -k ? 0.0 : phi(i - 0.5));
+      EXPECT_NEAR(count[i] / 65536.0, p, 2.0 / 65536.0) << "sigma " << sigma << ", offset " << i;
+    }
+  }
 }
 
 TEST(RgbdRenderer, LateralNoiseMakesEdgesWander) {
