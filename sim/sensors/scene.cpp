@@ -47,7 +47,8 @@ PartRecord make_part(Mesh mesh, std::vector<Eigen::Vector3f> texture_vertices_m)
   for (const auto& v : mesh.vertices_m) rec.radius_m = std::max(rec.radius_m, v.norm());
   if (std::find(mesh.textured.begin(), mesh.textured.end(), std::uint8_t{1}) != mesh.textured.end()) {
     const CheckerTexture& tx = mesh.texture;
-    rec.square_colors.reserve(static_cast<std::size_t>(tx.squares_x) * static_cast<std::size_t>(tx.squares_y));
+    rec.square_colors.reserve(static_cast<std::size_t>(tx.squares_x) *
+                              static_cast<std::size_t>(tx.squares_y));
     for (int j = 0; j < tx.squares_y; ++j)
       for (int i = 0; i < tx.squares_x; ++i) rec.square_colors.push_back(texture_square_color(tx, i, j));
   }
@@ -284,6 +285,7 @@ void Scene::add_static(const Mesh& mesh, const Eigen::Isometry3d& T_world_mesh) 
   Mesh world = mesh;
   world.transform(T_world_mesh.cast<float>());
   impl_->statics.push_back(make_part(std::move(world), mesh.vertices_m));
+  impl_->statics.back().in_world_frame = true;
   impl_->static_dirty = true;
   impl_->triangles += mesh.triangle_count();
 }

@@ -26,6 +26,7 @@ struct PartRecord {
   std::vector<Eigen::Vector3f> texture_vertices_m;  // vertices in the frame the texture is defined in
   std::vector<Rgb8> square_colors;                  // of the texture, row j = i / squares_x (if textured)
   Eigen::Matrix3f R_world_part = Eigen::Matrix3f::Identity();
+  bool in_world_frame = false;  // static: baked into world coordinates, R_world_part = I
   unsigned first_tri = 0;
   float radius_m = 0;  // of the vertices about the part's origin (for the drift test)
 };
@@ -81,17 +82,23 @@ inline SurfaceSample surface_at(const SceneImpl& s, unsigned geom_id, unsigned p
   const PartRecord& part = *s.triangle_parts[geom_id][prim_id];
   const unsigned tri = prim_id - part.first_tri;
   SurfaceSample out;
-  out.normal_world = part.R_world_part * part.normals[tri];
+  // The same floats as the product with the identity, without it (most pixels see
+  // static geometry).
+  out.normal_world =
+      part.in_world_frame ? part.normals[tri] : Eigen::Vector3f(part.R_world_part * part.normals[tri]);
   out.albedo = part.mesh.colors[tri];
   if (part.mesh.textured[tri]) {
     const Eigen::Vector3i& t = part.mesh.triangles[tri];
     const auto& tv = part.texture_vertices_m;
     const Eigen::Vector3f p = (1.0f - u - v) * tv[t[0]] + u * tv[t[1]] + v * tv[t[2]];
     const CheckerTexture& tx = part.mesh.texture;
-    const int i = static_cast<int>(std::floor((p.x() - tx.origin_m.x()) / tx.square_m));
-    const int j = static_cast<int>(std::floor((p.y() - tx.origin_m.y()) / tx.square_m));
-    if (i >= 0 && j >= 0 && i < tx.squares_x && j < tx.squares_y)
-      out.albedo = part.square_colors[static_cast<std::size_t>(j * tx.squares_x + i)];
+    // Square indices; truncation is the floor where it matters (inside, >= 0).
+    const float fi = (p.x() - tx.origin_m.x()) / tx.square_m, fj = (p.y() - tx.origin_m.y()) / tx.square_m;
+    if (fi >= 0.0f && fj >= 0.0f) {
+      const int i = static_cast<int>(fi), j = static_cast<int>(fj);
+      if (i < tx.squares_x && j < tx.squares_y)
+        out.albedo = part.square_colors[static_cast<std::size_t>(j * tx.squares_x + i)];
+    }
   }
   return out;
 }
