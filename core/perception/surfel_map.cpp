@@ -45,13 +45,20 @@ inline Eigen::Vector3d lab_of(const std::uint8_t* c) {
   return unit_rgb_to_lab(kByteToUnit[c[0]], kByteToUnit[c[1]], kByteToUnit[c[2]]);
 }
 
-inline void add_point_sums(SurfelPointSums& s, const double x[6], const Eigen::Vector3d& view) {
+// One point's count, sum and outer product (the view is added by the caller).
+inline void add_moments(SurfelPointSums& s, const double x[6]) {
   s.count += 1;
   for (int r = 0; r < 6; ++r) s.sum[r] += x[r];
-  for (int r = 0; r < 3; ++r) s.view_sum[r] += view[r];
   int k = 0;
   for (int c = 0; c < 6; ++c)
     for (int r = 0; r <= c; ++r) s.sum_sq[k++] += x[r] * x[c];
+}
+
+inline void add_sums(SurfelPointSums& s, const SurfelPointSums& a) {
+  s.count += a.count;
+  for (int r = 0; r < 6; ++r) s.sum[r] += a.sum[r];
+  for (int r = 0; r < 21; ++r) s.sum_sq[r] += a.sum_sq[r];
+  for (int r = 0; r < 3; ++r) s.view_sum[r] += a.view_sum[r];
 }
 
 // Direct sums as SurfelStats (same centre).
@@ -212,7 +219,10 @@ void SurfelMap::add_point(const Eigen::Vector3d& p_m, const Eigen::Vector3d& lab
   const int s = get_or_create_surfel(node, direction_of(view));
   const Eigen::Vector3d rel = p_m - node_centres_[node];
   const double x[6] = {rel.x(), rel.y(), rel.z(), lab.x(), lab.y(), lab.z()};
-  add_point_sums(direct_[s], x, view.normalized());
+  SurfelPointSums& sums = direct_[s];
+  add_moments(sums, x);
+  const Eigen::Vector3d unit = view.normalized();
+  for (int r = 0; r < 3; ++r) sums.view_sum[r] += unit[r];
   ++num_points_;
 }
 
@@ -266,49 +276,88 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
   const Eigen::Matrix3d A = T_box_camera.linear();
   const Eigen::Vector3d t_box = T_box_camera.translation();
   const Eigen::Vector3d ray_step_u = ifx * A.col(0);
+  // Locals instead of members in the pixel loop: the compiler cannot keep members in
+  // registers across the stores into the pooled sums (they might alias).
+  const float min_depth = static_cast<float>(params_.min_depth_m),
+              max_depth = static_cast<float>(params_.max_depth_m);
+  const int top_level = params_.num_levels - 1;
+  std::array<double, 12> depth2{}, inv_res{};
+  for (int l = 0; l < top_level; ++l) depth2[l] = level_depth2_[l];
+  for (int l = 0; l <= top_level; ++l) inv_res[l] = level_inv_resolution_[l];
+  const bool crop = options.crop;
+  const std::uint8_t* mask = options.mask;
+  const Eigen::Vector3d box_min = options.box_min_m, box_max = options.box_max_m;
   for (int v = v0; v <= v1; v += stride) {
-    std::uint64_t left_key = kEmptyKey;
-    int left_node = -1;
     const double ray_y = (v - K.cy) * ify;
     const Eigen::Vector3d ray_base = A * Eigen::Vector3d(-K.cx * ifx, ray_y, 1.0);
     const float* depth_row = &frame.depth_m[v * w];
+    // Consecutive pixels of a row mostly fall into one surfel (a finest voxel spans about
+    // 17 pixels at 640x480 and 1.5 m), so the row is processed in runs: a pixel in the
+    // run's voxel (tested in voxel units, exactly floor(p / edge) == key) skips the key,
+    // the node look-up and the surfel, and the run's sums are added to the pooled surfel
+    // once. The run also sums the camera rays' x (their y and z are the row's), enough for
+    // the view directions: a run's points see the sensor within a voxel's angle, so their
+    // unit view vectors are summed as count times the unit mean ray (only the direction of
+    // view_sum is used).
+    SurfelPointSums run;
+    double run_ray_x = 0;
+    int run_level = -1, run_node = -1, run_direction = -1, run_surfel = -1;
+    std::uint64_t run_key = kEmptyKey;
+    Eigen::Vector3d run_lo = Eigen::Vector3d::Zero();  // the run's voxel key, in voxel units
+    const auto flush = [&] {
+      if (run.count == 0) return;
+      const Eigen::Vector3d view =
+          -(R * Eigen::Vector3d(run_ray_x, run.count * ray_y, run.count)).normalized();
+      for (int r = 0; r < 3; ++r) run.view_sum[r] = run.count * view[r];
+      add_sums(direct_[run_surfel], run);
+      run = SurfelPointSums{};
+      run_ray_x = 0;
+    };
     for (int u = u0; u <= u1; u += stride) {
       const float z = depth_row[u];
-      if (!(z >= params_.min_depth_m && z <= params_.max_depth_m)) continue;
+      if (!(z >= min_depth && z <= max_depth)) continue;
       if (!(z >= zf_lo && z <= zf_hi)) continue;
       const int i = v * w + u;
-      if (options.mask && options.mask[i] == 0) continue;
-      if (options.crop) {
+      if (mask && mask[i] == 0) continue;
+      if (crop) {
         const Eigen::Vector3d p_b = z * (ray_base + u * ray_step_u) + t_box;
-        if ((p_b.array() < options.box_min_m.array()).any() ||
-            (p_b.array() > options.box_max_m.array()).any())
-          continue;
+        if ((p_b.array() < box_min.array()).any() || (p_b.array() > box_max.array()).any()) continue;
       }
-      const int level = finest_level_for_depth(z);
-      const Eigen::Vector3d p_c((u - K.cx) * ifx * z, ray_y * z, z);
-      const Eigen::Vector3d p = R * p_c + origin;
-      const Eigen::Vector3i key = key_of(level, p);
-      const std::uint64_t k = pack(level, key);
-      int node;
-      if (k == left_key) {
-        node = left_node;
-      } else if (k == row_keys_[u]) {
-        node = row_nodes_[u];
-      } else {
-        node = get_or_create_node(level, key);
+      // finest_level_for_depth(z) on the local thresholds.
+      const double z2 = double(z) * double(z);
+      int level = 0;
+      while (level < top_level && z2 > depth2[level]) ++level;
+      const double ray_x = (u - K.cx) * ifx;
+      const Eigen::Vector3d p = R * Eigen::Vector3d(ray_x * z, ray_y * z, z) + origin;
+      const Eigen::Vector3d g = p * inv_res[level];
+      if (level != run_level || !(g.x() >= run_lo.x() && g.x() < run_lo.x() + 1 && g.y() >= run_lo.y() &&
+                                  g.y() < run_lo.y() + 1 && g.z() >= run_lo.z() && g.z() < run_lo.z() + 1)) {
+        // Another voxel: the node of the pixel above when it is the same, else the hash's.
+        flush();
+        const Eigen::Vector3i key(static_cast<int>(std::floor(g.x())), static_cast<int>(std::floor(g.y())),
+                                  static_cast<int>(std::floor(g.z())));
+        run_key = pack(level, key);
+        run_node = run_key == row_keys_[u] ? row_nodes_[u] : get_or_create_node(level, key);
+        run_level = level;
+        run_lo = key.cast<double>();
+        run_direction = -1;
       }
-      left_key = k;
-      left_node = node;
-      row_keys_[u] = k;
-      row_nodes_[u] = node;
-      const Eigen::Vector3d view = origin - p;
-      const int s = get_or_create_surfel(node, direction_of(view));
-      const Eigen::Vector3d rel = p - node_centres_[node];
+      row_keys_[u] = run_key;
+      row_nodes_[u] = run_node;
+      const int direction = direction_of(origin - p);
+      if (direction != run_direction) {
+        flush();
+        run_direction = direction;
+        run_surfel = get_or_create_surfel(run_node, direction);
+      }
+      const Eigen::Vector3d rel = p - node_centres_[run_node];
       const Eigen::Vector3d lab = lab_of(&frame.rgb[3 * i]);
       const double x[6] = {rel.x(), rel.y(), rel.z(), lab.x(), lab.y(), lab.z()};
-      add_point_sums(direct_[s], x, view / view.norm());
+      add_moments(run, x);
+      run_ray_x += ray_x;
       ++num_points_;
     }
+    flush();
   }
 }
 
