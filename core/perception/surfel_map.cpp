@@ -54,13 +54,6 @@ inline void add_moments(SurfelPointSums& s, const double x[6]) {
     for (int r = 0; r <= c; ++r) s.sum_sq[k++] += x[r] * x[c];
 }
 
-inline void add_sums(SurfelPointSums& s, const SurfelPointSums& a) {
-  s.count += a.count;
-  for (int r = 0; r < 6; ++r) s.sum[r] += a.sum[r];
-  for (int r = 0; r < 21; ++r) s.sum_sq[r] += a.sum_sq[r];
-  for (int r = 0; r < 3; ++r) s.view_sum[r] += a.view_sum[r];
-}
-
 // Direct sums as SurfelStats (same centre).
 inline void to_stats(const SurfelPointSums& p, SurfelStats& s) {
   s.count = p.count;
@@ -285,33 +278,33 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
   for (int l = 0; l < top_level; ++l) depth2[l] = level_depth2_[l];
   for (int l = 0; l <= top_level; ++l) inv_res[l] = level_inv_resolution_[l];
   const bool crop = options.crop;
+  const double cx = K.cx;
   const std::uint8_t* mask = options.mask;
   const Eigen::Vector3d box_min = options.box_min_m, box_max = options.box_max_m;
   for (int v = v0; v <= v1; v += stride) {
     const double ray_y = (v - K.cy) * ify;
     const Eigen::Vector3d ray_base = A * Eigen::Vector3d(-K.cx * ifx, ray_y, 1.0);
     const float* depth_row = &frame.depth_m[v * w];
-    // Consecutive pixels of a row mostly fall into one surfel (a finest voxel spans about
-    // 17 pixels at 640x480 and 1.5 m), so the row is processed in runs: a pixel in the
-    // run's voxel (tested in voxel units, exactly floor(p / edge) == key) skips the key,
-    // the node look-up and the surfel, and the run's sums are added to the pooled surfel
-    // once. The run also sums the camera rays' x (their y and z are the row's), enough for
-    // the view directions: a run's points see the sensor within a voxel's angle, so their
-    // unit view vectors are summed as count times the unit mean ray (only the direction of
-    // view_sum is used).
-    SurfelPointSums run;
-    double run_ray_x = 0;
-    int run_level = -1, run_node = -1, run_direction = -1, run_surfel = -1;
+    // A row is processed in runs of pixels that fall into one surfel (about 7 pixels on
+    // average at 640x480 and 1.5 m; depth noise splits runs near voxel faces): a pixel in
+    // the run's voxel (tested in voxel units, exactly floor(p / edge) == key) skips the
+    // key, the node and the surfel look-ups. The run also sums the camera rays' x (their y
+    // and z are the row's), enough for the view directions: a run's points see the sensor
+    // within a voxel's angle, so their unit view vectors are summed as count times the
+    // unit mean ray, which saves a square root and division per pixel (only the
+    // direction of view_sum is used).
+    double run_count = 0, run_ray_x = 0;
+    int run_level = -1, run_node = -1, run_direction = -1;
     std::uint64_t run_key = kEmptyKey;
     Eigen::Vector3d run_lo = Eigen::Vector3d::Zero();  // the run's voxel key, in voxel units
+    SurfelPointSums* sums = nullptr;                   // the run's surfel
     const auto flush = [&] {
-      if (run.count == 0) return;
-      const Eigen::Vector3d view =
-          -(R * Eigen::Vector3d(run_ray_x, run.count * ray_y, run.count)).normalized();
-      for (int r = 0; r < 3; ++r) run.view_sum[r] = run.count * view[r];
-      add_sums(direct_[run_surfel], run);
-      run = SurfelPointSums{};
-      run_ray_x = 0;
+      if (run_count == 0) return;
+      const Eigen::Vector3d ray = R * Eigen::Vector3d(run_ray_x, run_count * ray_y, run_count);
+      const double scale = -run_count / ray.norm();
+      for (int r = 0; r < 3; ++r) sums->view_sum[r] += scale * ray[r];
+      num_points_ += static_cast<std::size_t>(run_count);
+      run_count = 0, run_ray_x = 0;
     };
     for (int u = u0; u <= u1; u += stride) {
       const float z = depth_row[u];
@@ -327,7 +320,7 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
       const double z2 = double(z) * double(z);
       int level = 0;
       while (level < top_level && z2 > depth2[level]) ++level;
-      const double ray_x = (u - K.cx) * ifx;
+      const double ray_x = (u - cx) * ifx;
       const Eigen::Vector3d p = R * Eigen::Vector3d(ray_x * z, ray_y * z, z) + origin;
       const Eigen::Vector3d g = p * inv_res[level];
       if (level != run_level || !(g.x() >= run_lo.x() && g.x() < run_lo.x() + 1 && g.y() >= run_lo.y() &&
@@ -348,14 +341,14 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
       if (direction != run_direction) {
         flush();
         run_direction = direction;
-        run_surfel = get_or_create_surfel(run_node, direction);
+        sums = &direct_[get_or_create_surfel(run_node, direction)];  // after the pool may have grown
       }
       const Eigen::Vector3d rel = p - node_centres_[run_node];
       const Eigen::Vector3d lab = lab_of(&frame.rgb[3 * i]);
       const double x[6] = {rel.x(), rel.y(), rel.z(), lab.x(), lab.y(), lab.z()};
-      add_moments(run, x);
+      add_moments(*sums, x);
+      run_count += 1;
       run_ray_x += ray_x;
-      ++num_points_;
     }
     flush();
   }

@@ -27,11 +27,10 @@
 // Memory: nodes, surfel accumulators and the hash table are pooled; clear() keeps their
 // capacity, so rebuilding a map of similar size every frame does not allocate.
 // add_frame goes through each image row in runs of pixels that fall into one surfel: a
-// pixel in the run's voxel skips the key, node and surfel look-ups, and the run's sums
-// are added to the surfel once (a new run takes the upper pixel's node when its key
-// matches, else the hash table's). A run's unit view vectors are summed as its count
-// times the unit mean ray (they differ by at most the voxel's angle; only the direction
-// of the sum is used).
+// pixel in the run's voxel skips the key, node and surfel look-ups (a new run takes the
+// upper pixel's node when its key matches, else the hash table's). A run's unit view
+// vectors are summed as its count times the unit mean ray (they differ by at most the
+// voxel's angle; only the direction of the sum is used).
 
 #include <algorithm>
 #include <array>
