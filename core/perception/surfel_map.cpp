@@ -238,6 +238,8 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
   // is still tested against the box itself.
   int u0 = 0, u1 = w - 1, v0 = 0, v1 = h - 1;
   double z_lo = params_.min_depth_m, z_hi = params_.max_depth_m;
+  std::array<Eigen::Vector3d, 8> corners_c;  // box corners in the camera frame
+  bool cull_rows = false;
   if (options.crop) {
     const Eigen::Isometry3d T_camera_box = T_box_camera.inverse();
     double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300, zmin = 1e300, zmax = -1e300;
@@ -246,6 +248,7 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
                                    (c & 2) ? options.box_max_m.y() : options.box_min_m.y(),
                                    (c & 4) ? options.box_max_m.z() : options.box_min_m.z());
       const Eigen::Vector3d q = T_camera_box * corner;
+      corners_c[c] = q;
       zmin = std::min(zmin, q.z()), zmax = std::max(zmax, q.z());
       if (q.z() > 1e-6) {
         umin = std::min(umin, K.fx * q.x() / q.z() + K.cx),
@@ -256,6 +259,7 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
     }
     z_lo = std::max(z_lo, zmin), z_hi = std::min(z_hi, zmax);
     if (zmin > 1e-6) {
+      cull_rows = true;
       u0 = static_cast<int>(std::clamp(std::floor(umin), 0.0, double(w))),
       u1 = static_cast<int>(std::clamp(std::ceil(umax), -1.0, double(w - 1)));
       v0 = static_cast<int>(std::clamp(std::floor(vmin), 0.0, double(h))),
@@ -264,15 +268,15 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
   }
   // The same pixel grid as without the bounds: multiples of the stride.
   u0 = (u0 + stride - 1) / stride * stride, v0 = (v0 + stride - 1) / stride * stride;
-  const float zf_lo = static_cast<float>(z_lo), zf_hi = static_cast<float>(z_hi);
+  // The valid depth range and the box's (rounded to float) as one test.
+  const double z_min = std::max(params_.min_depth_m, double(static_cast<float>(z_lo))),
+               z_max = std::min(params_.max_depth_m, double(static_cast<float>(z_hi)));
   // Box coordinates of a pixel's point: z (A ray(u, v)) + t with ray linear in u.
   const Eigen::Matrix3d A = T_box_camera.linear();
   const Eigen::Vector3d t_box = T_box_camera.translation();
   const Eigen::Vector3d ray_step_u = ifx * A.col(0);
   // Locals instead of members in the pixel loop: the compiler cannot keep members in
   // registers across the stores into the pooled sums (they might alias).
-  const float min_depth = static_cast<float>(params_.min_depth_m),
-              max_depth = static_cast<float>(params_.max_depth_m);
   const int top_level = params_.num_levels - 1;
   std::array<double, 12> depth2{}, inv_res{};
   for (int l = 0; l < top_level; ++l) depth2[l] = level_depth2_[l];
@@ -283,6 +287,35 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
   const Eigen::Vector3d box_min = options.box_min_m, box_max = options.box_max_m;
   for (int v = v0; v <= v1; v += stride) {
     const double ray_y = (v - K.cy) * ify;
+    // With the box in front of the camera, a row's rays meet it in one interval of u: the
+    // span of the points where its 12 edges cross the row's plane y = ray_y z (one pixel
+    // to spare for rounding). The corners of the image rectangle hold no box points.
+    int row_u0 = u0, row_u1 = u1;
+    if (cull_rows) {
+      double umin = 1e300, umax = -1e300;
+      const auto extend = [&](const Eigen::Vector3d& q) {
+        const double uq = K.fx * q.x() / q.z() + K.cx;
+        umin = std::min(umin, uq), umax = std::max(umax, uq);
+      };
+      for (int c = 0; c < 8; ++c)
+        for (int bit = 1; bit < 8; bit <<= 1) {
+          if (c & bit) continue;
+          const Eigen::Vector3d& a = corners_c[c];
+          const Eigen::Vector3d& b = corners_c[c | bit];
+          const double fa = a.y() - ray_y * a.z(), fb = b.y() - ray_y * b.z();
+          if ((fa > 0 && fb > 0) || (fa < 0 && fb < 0)) continue;
+          if (fa == fb) {  // the edge lies in the plane
+            extend(a);
+            extend(b);
+          } else {
+            extend(a + fa / (fa - fb) * (b - a));
+          }
+        }
+      if (umin > umax) continue;
+      row_u0 = std::max(u0, static_cast<int>(std::clamp(std::floor(umin) - 1, -1.0, double(w))));
+      row_u1 = std::min(u1, static_cast<int>(std::clamp(std::ceil(umax) + 1, -1.0, double(w))));
+      row_u0 = (row_u0 + stride - 1) / stride * stride;
+    }
     const Eigen::Vector3d ray_base = A * Eigen::Vector3d(-K.cx * ifx, ray_y, 1.0);
     const float* depth_row = &frame.depth_m[v * w];
     // A row is processed in runs of pixels that fall into one surfel (about 7 pixels on
@@ -294,6 +327,7 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
     // unit mean ray, which saves a square root and division per pixel (only the
     // direction of view_sum is used).
     double run_count = 0, run_ray_x = 0;
+    double run_d2_lo = 0, run_d2_hi = -1;  // squared depths of the last level
     int run_level = -1, run_node = -1, run_direction = -1;
     std::uint64_t run_key = kEmptyKey;
     Eigen::Vector3d run_lo = Eigen::Vector3d::Zero();  // the run's voxel key, in voxel units
@@ -306,10 +340,9 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
       num_points_ += static_cast<std::size_t>(run_count);
       run_count = 0, run_ray_x = 0;
     };
-    for (int u = u0; u <= u1; u += stride) {
-      const float z = depth_row[u];
-      if (!(z >= min_depth && z <= max_depth)) continue;
-      if (!(z >= zf_lo && z <= zf_hi)) continue;
+    for (int u = row_u0; u <= row_u1; u += stride) {
+      const double z = depth_row[u];
+      if (!(z >= z_min && z <= z_max)) continue;
       const int i = v * w + u;
       if (mask && mask[i] == 0) continue;
       if (crop) {
@@ -317,9 +350,14 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
         if ((p_b.array() < box_min.array()).any() || (p_b.array() > box_max.array()).any()) continue;
       }
       // finest_level_for_depth(z) on the local thresholds.
-      const double z2 = double(z) * double(z);
-      int level = 0;
-      while (level < top_level && z2 > depth2[level]) ++level;
+      const double z2 = z * z;
+      int level = run_level;
+      if (!(z2 > run_d2_lo && z2 <= run_d2_hi)) {
+        level = 0;
+        while (level < top_level && z2 > depth2[level]) ++level;
+        run_d2_lo = level > 0 ? depth2[level - 1] : -1.0;
+        run_d2_hi = level < top_level ? depth2[level] : 1e300;
+      }
       const double ray_x = (u - cx) * ifx;
       const Eigen::Vector3d p = R * Eigen::Vector3d(ray_x * z, ray_y * z, z) + origin;
       const Eigen::Vector3d g = p * inv_res[level];
