@@ -275,6 +275,8 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
   const Eigen::Matrix3d A = T_box_camera.linear();
   const Eigen::Vector3d t_box = T_box_camera.translation();
   const Eigen::Vector3d ray_step_u = ifx * A.col(0);
+  // The same in the map frame: p = z (R ray(u, v)) + origin.
+  const Eigen::Vector3d map_ray_step_u = ifx * R.col(0);
   // Locals instead of members in the pixel loop: the compiler cannot keep members in
   // registers across the stores into the pooled sums (they might alias).
   const int top_level = params_.num_levels - 1;
@@ -282,7 +284,6 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
   for (int l = 0; l < top_level; ++l) depth2[l] = level_depth2_[l];
   for (int l = 0; l <= top_level; ++l) inv_res[l] = level_inv_resolution_[l];
   const bool crop = options.crop;
-  const double cx = K.cx;
   const std::uint8_t* mask = options.mask;
   const Eigen::Vector3d box_min = options.box_min_m, box_max = options.box_max_m;
   for (int v = v0; v <= v1; v += stride) {
@@ -317,28 +318,30 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
       row_u0 = (row_u0 + stride - 1) / stride * stride;
     }
     const Eigen::Vector3d ray_base = A * Eigen::Vector3d(-K.cx * ifx, ray_y, 1.0);
+    const Eigen::Vector3d map_ray_base = R * Eigen::Vector3d(-K.cx * ifx, ray_y, 1.0);
     const float* depth_row = &frame.depth_m[v * w];
     // A row is processed in runs of pixels that fall into one surfel (about 7 pixels on
     // average at 640x480 and 1.5 m; depth noise splits runs near voxel faces): a pixel in
     // the run's voxel (tested in voxel units, exactly floor(p / edge) == key) skips the
-    // key, the node and the surfel look-ups. The run also sums the camera rays' x (their y
-    // and z are the row's), enough for the view directions: a run's points see the sensor
+    // key, the node and the surfel look-ups. The run also sums its columns, enough for the
+    // view directions (rays are linear in u along a row): a run's points see the sensor
     // within a voxel's angle, so their unit view vectors are summed as count times the
     // unit mean ray, which saves a square root and division per pixel (only the
     // direction of view_sum is used).
-    double run_count = 0, run_ray_x = 0;
+    double run_count = 0, run_u = 0;       // the run's points and sum of their columns
     double run_d2_lo = 0, run_d2_hi = -1;  // squared depths of the last level
     int run_level = -1, run_node = -1, run_direction = -1;
     std::uint64_t run_key = kEmptyKey;
-    Eigen::Vector3d run_lo = Eigen::Vector3d::Zero();  // the run's voxel key, in voxel units
-    SurfelPointSums* sums = nullptr;                   // the run's surfel
+    Eigen::Vector3d run_lo = Eigen::Vector3d::Zero();      // the run's voxel key, in voxel units
+    Eigen::Vector3d run_centre = Eigen::Vector3d::Zero();  // and its centre [m]
+    SurfelPointSums* sums = nullptr;                       // the run's surfel
     const auto flush = [&] {
       if (run_count == 0) return;
-      const Eigen::Vector3d ray = R * Eigen::Vector3d(run_ray_x, run_count * ray_y, run_count);
+      const Eigen::Vector3d ray = run_count * map_ray_base + run_u * map_ray_step_u;
       const double scale = -run_count / ray.norm();
       for (int r = 0; r < 3; ++r) sums->view_sum[r] += scale * ray[r];
       num_points_ += static_cast<std::size_t>(run_count);
-      run_count = 0, run_ray_x = 0;
+      run_count = 0, run_u = 0;
     };
     for (int u = row_u0; u <= row_u1; u += stride) {
       const double z = depth_row[u];
@@ -358,8 +361,7 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
         run_d2_lo = level > 0 ? depth2[level - 1] : -1.0;
         run_d2_hi = level < top_level ? depth2[level] : 1e300;
       }
-      const double ray_x = (u - cx) * ifx;
-      const Eigen::Vector3d p = R * Eigen::Vector3d(ray_x * z, ray_y * z, z) + origin;
+      const Eigen::Vector3d p = z * (map_ray_base + u * map_ray_step_u) + origin;
       const Eigen::Vector3d g = p * inv_res[level];
       if (level != run_level || !(g.x() >= run_lo.x() && g.x() < run_lo.x() + 1 && g.y() >= run_lo.y() &&
                                   g.y() < run_lo.y() + 1 && g.z() >= run_lo.z() && g.z() < run_lo.z() + 1)) {
@@ -369,6 +371,7 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
                                   static_cast<int>(std::floor(g.z())));
         run_key = pack(level, key);
         run_node = run_key == row_keys_[u] ? row_nodes_[u] : get_or_create_node(level, key);
+        run_centre = node_centres_[run_node];
         run_level = level;
         run_lo = key.cast<double>();
         run_direction = -1;
@@ -381,12 +384,12 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
         run_direction = direction;
         sums = &direct_[get_or_create_surfel(run_node, direction)];  // after the pool may have grown
       }
-      const Eigen::Vector3d rel = p - node_centres_[run_node];
+      const Eigen::Vector3d rel = p - run_centre;
       const Eigen::Vector3d lab = lab_of(&frame.rgb[3 * i]);
       const double x[6] = {rel.x(), rel.y(), rel.z(), lab.x(), lab.y(), lab.z()};
       add_moments(*sums, x);
       run_count += 1;
-      run_ray_x += ray_x;
+      run_u += u;
     }
     flush();
   }
