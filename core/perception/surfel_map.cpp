@@ -321,28 +321,38 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
     const Eigen::Vector3d map_ray_base = R * Eigen::Vector3d(-K.cx * ifx, ray_y, 1.0);
     const float* depth_row = &frame.depth_m[v * w];
     // A row is processed in runs of pixels that fall into one surfel (about 7 pixels on
-    // average at 640x480 and 1.5 m; depth noise splits runs near voxel faces): a pixel in
-    // the run's voxel (tested in voxel units, exactly floor(p / edge) == key) skips the
-    // key, the node and the surfel look-ups. The run also sums its columns, enough for the
-    // view directions (rays are linear in u along a row): a run's points see the sensor
-    // within a voxel's angle, so their unit view vectors are summed as count times the
-    // unit mean ray, which saves a square root and division per pixel (only the
-    // direction of view_sum is used).
-    double run_count = 0, run_u = 0;       // the run's points and sum of their columns
-    double run_d2_lo = 0, run_d2_hi = -1;  // squared depths of the last level
-    int run_level = -1, run_node = -1, run_direction = -1;
-    std::uint64_t run_key = kEmptyKey;
-    Eigen::Vector3d run_lo = Eigen::Vector3d::Zero();      // the run's voxel key, in voxel units
-    Eigen::Vector3d run_centre = Eigen::Vector3d::Zero();  // and its centre [m]
-    SurfelPointSums* sums = nullptr;                       // the run's surfel
-    const auto flush = [&] {
-      if (run_count == 0) return;
-      const Eigen::Vector3d ray = run_count * map_ray_base + run_u * map_ray_step_u;
-      const double scale = -run_count / ray.norm();
-      for (int r = 0; r < 3; ++r) sums->view_sum[r] += scale * ray[r];
-      num_points_ += static_cast<std::size_t>(run_count);
-      run_count = 0, run_u = 0;
+    // average at 640x480 and 1.5 m): a pixel in the run's voxel (tested in voxel units,
+    // exactly floor(p / edge) == key) skips the key, the node and the surfel look-ups.
+    // The previous run stays open too: depth noise makes a surface near a voxel face
+    // alternate between two voxels (nearly half the new runs at 640x480). A run also sums
+    // its columns, enough for the view directions (rays are linear in u along a row): a
+    // run's points see the sensor within a voxel's angle, so their unit view vectors are
+    // summed as count times the unit mean ray, which saves a square root and division per
+    // pixel (only the direction of view_sum is used).
+    struct Run {
+      int level = -1, node = -1, direction = -1, surfel = -1;
+      std::uint64_t key = kEmptyKey;
+      Eigen::Vector3d lo = Eigen::Vector3d::Zero();      // voxel key, in voxel units
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // voxel centre [m]
+      double count = 0, u_sum = 0;                       // points since the last flush, their columns
+      bool contains(int l, const Eigen::Vector3d& g) const {
+        return l == level && g.x() >= lo.x() && g.x() < lo.x() + 1 && g.y() >= lo.y() && g.y() < lo.y() + 1 &&
+               g.z() >= lo.z() && g.z() < lo.z() + 1;
+      }
     };
+    Run run, previous;
+    SurfelPointSums* sums = nullptr;  // run.surfel's
+    const auto flush = [&](Run& r) {
+      if (r.count == 0) return;
+      const Eigen::Vector3d ray = r.count * map_ray_base + r.u_sum * map_ray_step_u;
+      const double scale = -r.count / ray.norm();
+      double* view_sum = direct_[r.surfel].view_sum;
+      for (int k = 0; k < 3; ++k) view_sum[k] += scale * ray[k];
+      num_points_ += static_cast<std::size_t>(r.count);
+      r.count = 0, r.u_sum = 0;
+    };
+    int band_level = -1;
+    double band_d2_lo = 0, band_d2_hi = -1;  // squared depths of band_level
     for (int u = row_u0; u <= row_u1; u += stride) {
       const double z = depth_row[u];
       if (!(z >= z_min && z <= z_max)) continue;
@@ -352,46 +362,53 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
         const Eigen::Vector3d p_b = z * (ray_base + u * ray_step_u) + t_box;
         if ((p_b.array() < box_min.array()).any() || (p_b.array() > box_max.array()).any()) continue;
       }
-      // finest_level_for_depth(z) on the local thresholds.
+      // finest_level_for_depth(z) on the local thresholds, unless z is in the last band.
       const double z2 = z * z;
-      int level = run_level;
-      if (!(z2 > run_d2_lo && z2 <= run_d2_hi)) {
-        level = 0;
-        while (level < top_level && z2 > depth2[level]) ++level;
-        run_d2_lo = level > 0 ? depth2[level - 1] : -1.0;
-        run_d2_hi = level < top_level ? depth2[level] : 1e300;
+      if (!(z2 > band_d2_lo && z2 <= band_d2_hi)) {
+        band_level = 0;
+        while (band_level < top_level && z2 > depth2[band_level]) ++band_level;
+        band_d2_lo = band_level > 0 ? depth2[band_level - 1] : -1.0;
+        band_d2_hi = band_level < top_level ? depth2[band_level] : 1e300;
       }
+      const int level = band_level;
       const Eigen::Vector3d p = z * (map_ray_base + u * map_ray_step_u) + origin;
       const Eigen::Vector3d g = p * inv_res[level];
-      if (level != run_level || !(g.x() >= run_lo.x() && g.x() < run_lo.x() + 1 && g.y() >= run_lo.y() &&
-                                  g.y() < run_lo.y() + 1 && g.z() >= run_lo.z() && g.z() < run_lo.z() + 1)) {
-        // Another voxel: the node of the pixel above when it is the same, else the hash's.
-        flush();
-        const Eigen::Vector3i key(static_cast<int>(std::floor(g.x())), static_cast<int>(std::floor(g.y())),
-                                  static_cast<int>(std::floor(g.z())));
-        run_key = pack(level, key);
-        run_node = run_key == row_keys_[u] ? row_nodes_[u] : get_or_create_node(level, key);
-        run_centre = node_centres_[run_node];
-        run_level = level;
-        run_lo = key.cast<double>();
-        run_direction = -1;
+      if (!run.contains(level, g)) {
+        if (previous.contains(level, g)) {
+          std::swap(run, previous);
+        } else {
+          // A new voxel: the node of the pixel above when it is the same, else the hash's.
+          flush(previous);
+          previous = run;
+          const Eigen::Vector3i key(static_cast<int>(std::floor(g.x())), static_cast<int>(std::floor(g.y())),
+                                    static_cast<int>(std::floor(g.z())));
+          run = Run{};
+          run.key = pack(level, key);
+          run.node = run.key == row_keys_[u] ? row_nodes_[u] : get_or_create_node(level, key);
+          run.centre = node_centres_[run.node];
+          run.level = level;
+          run.lo = key.cast<double>();
+        }
+        sums = run.surfel >= 0 ? &direct_[run.surfel] : nullptr;
       }
-      row_keys_[u] = run_key;
-      row_nodes_[u] = run_node;
+      row_keys_[u] = run.key;
+      row_nodes_[u] = run.node;
       const int direction = direction_of(origin - p);
-      if (direction != run_direction) {
-        flush();
-        run_direction = direction;
-        sums = &direct_[get_or_create_surfel(run_node, direction)];  // after the pool may have grown
+      if (direction != run.direction) {
+        flush(run);
+        run.direction = direction;
+        run.surfel = get_or_create_surfel(run.node, direction);
+        sums = &direct_[run.surfel];  // after the pool may have grown
       }
-      const Eigen::Vector3d rel = p - run_centre;
+      const Eigen::Vector3d rel = p - run.centre;
       const Eigen::Vector3d lab = lab_of(&frame.rgb[3 * i]);
       const double x[6] = {rel.x(), rel.y(), rel.z(), lab.x(), lab.y(), lab.z()};
       add_moments(*sums, x);
-      run_count += 1;
-      run_u += u;
+      run.count += 1;
+      run.u_sum += u;
     }
-    flush();
+    flush(run);
+    flush(previous);
   }
 }
 
