@@ -288,15 +288,18 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
   const Eigen::Vector3d box_min = options.box_min_m, box_max = options.box_max_m;
   for (int v = v0; v <= v1; v += stride) {
     const double ray_y = (v - K.cy) * ify;
-    // With the box in front of the camera, a row's rays meet it in one interval of u: the
-    // span of the points where its 12 edges cross the row's plane y = ray_y z (one pixel
-    // to spare for rounding). The corners of the image rectangle hold no box points.
+    // With the box in front of the camera, a row's rays meet it in one interval of u, and
+    // its points on the row lie in one depth interval: the spans of the points where its
+    // 12 edges cross the row's plane y = ray_y z (the box's section is their hull). The
+    // corners of the image rectangle, and the floor far behind the box, hold no box points.
     int row_u0 = u0, row_u1 = u1;
+    double row_z_min = z_min, row_z_max = z_max;
     if (cull_rows) {
-      double umin = 1e300, umax = -1e300;
+      double umin = 1e300, umax = -1e300, zmin_row = 1e300, zmax_row = -1e300;
       const auto extend = [&](const Eigen::Vector3d& q) {
         const double uq = K.fx * q.x() / q.z() + K.cx;
         umin = std::min(umin, uq), umax = std::max(umax, uq);
+        zmin_row = std::min(zmin_row, q.z()), zmax_row = std::max(zmax_row, q.z());
       };
       for (int c = 0; c < 8; ++c)
         for (int bit = 1; bit < 8; bit <<= 1) {
@@ -313,6 +316,8 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
           }
         }
       if (umin > umax) continue;
+      // The depths of the box on this row's plane (1 um to spare for rounding).
+      row_z_min = std::max(z_min, zmin_row - 1e-6), row_z_max = std::min(z_max, zmax_row + 1e-6);
       row_u0 = std::max(u0, static_cast<int>(std::clamp(std::floor(umin) - 1, -1.0, double(w))));
       row_u1 = std::min(u1, static_cast<int>(std::clamp(std::ceil(umax) + 1, -1.0, double(w))));
       row_u0 = (row_u0 + stride - 1) / stride * stride;
@@ -355,7 +360,7 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
     double band_d2_lo = 0, band_d2_hi = -1;  // squared depths of band_level
     for (int u = row_u0; u <= row_u1; u += stride) {
       const double z = depth_row[u];
-      if (!(z >= z_min && z <= z_max)) continue;
+      if (!(z >= row_z_min && z <= row_z_max)) continue;
       const int i = v * w + u;
       if (mask && mask[i] == 0) continue;
       if (crop) {
