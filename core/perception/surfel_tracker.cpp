@@ -1,5 +1,6 @@
 #include "core/perception/surfel_tracker.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -254,9 +255,15 @@ SurfelTrackResult SurfelTracker::align(const SurfelMap& scene,
   Eigen::Isometry3d T_associated = T;
   int associated_level = -1;
   const Eigen::Vector3d centre = 0.5 * (model_min_m_ + model_max_m_);
+  // Levels finer than the scene's finest node hold nothing (at 1.3-2 m the finest voxels
+  // are 5-10 cm, levels 2-3): associating from a finer level gives the same pairs, so the
+  // coarse-to-fine schedule is complete once it reaches this level.
+  int finest_level = 0;
+  while (finest_level + 1 < scene.num_levels() && scene.level_nodes(finest_level).empty()) ++finest_level;
   const double reassociate_m = params_.reassociate_voxel_fraction * params_.scene_map.min_resolution_m;
   // Associations and their terms at the levels from min_level for the pose T.
   const auto update_associations = [&](int min_level) {
+    min_level = std::max(min_level, finest_level);
     const Eigen::Isometry3d moved = T_associated.inverse() * T;
     if (associated_level != min_level || (moved * centre - centre).norm() > reassociate_m ||
         Eigen::AngleAxisd(moved.linear()).angle() * 1.0 /* m lever arm */ > reassociate_m) {
@@ -305,7 +312,7 @@ SurfelTrackResult SurfelTracker::align(const SurfelMap& scene,
     const bool small = step.head<3>().norm() + step.tail<3>().norm() < params_.convergence_step;
     if (newton) {
       if (small) break;
-    } else if ((!accepted || small) && params_.coarse_start_level - it <= 0) {
+    } else if ((!accepted || small) && params_.coarse_start_level - it <= finest_level) {
       it = params_.lm_iterations - 1;  // LM converged: continue with the Newton steps
     }
   }
