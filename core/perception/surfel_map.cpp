@@ -324,6 +324,12 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
     }
     const Eigen::Vector3d ray_base = A * Eigen::Vector3d(-K.cx * ifx, ray_y, 1.0);
     const Eigen::Vector3d map_ray_base = R * Eigen::Vector3d(-K.cx * ifx, ray_y, 1.0);
+    // A point's view direction is that of -ray(u), linear in u: when both ends of the row
+    // agree, every pixel between does (the chosen component minus the others' magnitudes
+    // is concave in u and non-negative at both ends), so the row needs no test per pixel.
+    const int dir_first = direction_of(-(map_ray_base + row_u0 * map_ray_step_u));
+    const int row_direction =
+        dir_first == direction_of(-(map_ray_base + row_u1 * map_ray_step_u)) ? dir_first : -1;
     const float* depth_row = &frame.depth_m[v * w];
     // A row is processed in runs of pixels that fall into one surfel (about 7 pixels on
     // average at 640x480 and 1.5 m): a pixel in the run's voxel (tested in voxel units,
@@ -398,7 +404,7 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
       }
       row_keys_[u] = run.key;
       row_nodes_[u] = run.node;
-      const int direction = direction_of(origin - p);
+      const int direction = row_direction >= 0 ? row_direction : direction_of(origin - p);
       if (direction != run.direction) {
         flush(run);
         run.direction = direction;
