@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <random>
 
 #include "tests/core/perception/synthetic_scene.hpp"
@@ -176,6 +179,59 @@ TEST(SurfelMap, CoversVisibleSurfacesAndClearReuses) {
 }
 
 // Pixels whose point lies inside the crop box, counted over the whole image.
+TEST(SurfelMap, FrameStatisticsMatchItsPointsOneByOne) {
+  // add_frame's row runs (open voxel runs, a view direction per row, points from the
+  // row's ray line) must give the statistics of inserting each pixel's point alone. The
+  // oblique, noisy view mixes view directions within rows and splits runs at voxel faces.
+  std::mt19937 rng(7);
+  const Eigen::Isometry3d T_world_camera = test::look_at({0, 0, 1.4}, {1.5, 0.9, 0.6});
+  test::SceneRenderParams rp;
+  rp.depth_noise_coeff = 1.425e-3;
+  RgbdFrame frame;
+  test::render(test::make_table(Eigen::Isometry3d(Eigen::Translation3d(1.5, 0.6, 0))), T_world_camera,
+               test::kinect_intrinsics(320, 240), rp, rng, frame);
+  SurfelMapParams params;
+  params.compute_normals = false;
+  SurfelMap by_frame(params), by_point(params);
+  by_frame.add_frame(frame, T_world_camera);
+  const CameraIntrinsics& K = frame.intrinsics;
+  for (int v = 0; v < K.height; ++v)
+    for (int u = 0; u < K.width; ++u) {
+      const int i = v * K.width + u;
+      const double z = frame.depth_m[i];
+      if (!(z >= params.min_depth_m && z <= params.max_depth_m)) continue;
+      const Eigen::Vector3d p =
+          T_world_camera * Eigen::Vector3d((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z);
+      by_point.add_point(p, rgb_to_lab(frame.rgb[3 * i], frame.rgb[3 * i + 1], frame.rgb[3 * i + 2]),
+                         T_world_camera.translation(), by_point.finest_level_for_depth(z));
+    }
+  by_frame.finalize();
+  by_point.finalize();
+  ASSERT_EQ(by_frame.num_points(), by_point.num_points());
+  ASSERT_EQ(by_frame.surfels().size(), by_point.surfels().size());
+  std::array<int, 6> directions{};
+  for (const SurfelNode& node : by_frame.nodes()) {
+    const int m = by_point.find_node(node.level, node.key);
+    ASSERT_GE(m, 0);
+    for (int d = 0; d < 6; ++d) {
+      const int s = node.surfels[d], t = by_point.nodes()[m].surfels[d];
+      ASSERT_EQ(s < 0, t < 0);
+      if (s < 0) continue;
+      const Surfel &a = by_frame.surfels()[s], &b = by_point.surfels()[t];
+      ASSERT_EQ(a.count, b.count);
+      EXPECT_NEAR((a.mean_m - b.mean_m).norm(), 0.0, 1e-9);
+      EXPECT_NEAR((a.colour - b.colour).norm(), 0.0, 1e-9);
+      EXPECT_NEAR((a.cov_m2 - b.cov_m2).norm(), 0.0, 1e-9);
+      EXPECT_NEAR((a.cross_cov - b.cross_cov).norm(), 0.0, 1e-9);
+      // Summed per run from the mean ray: within a voxel's angle of the exact sum.
+      EXPECT_GT(a.view_dir.dot(b.view_dir), std::cos(1e-3));
+      ++directions[d];
+    }
+  }
+  // The view mixes at least two directions (the scene is not a single-direction case).
+  EXPECT_GE(std::count_if(directions.begin(), directions.end(), [](int n) { return n > 10; }), 2);
+}
+
 std::size_t points_in_box(const RgbdFrame& f, const SurfelMapParams& mp, const SurfelInsertOptions& o) {
   const auto& K = f.intrinsics;
   std::size_t n = 0;
