@@ -277,8 +277,8 @@ void SurfelMap::add_frame(const RgbdFrame& frame, const Eigen::Isometry3d& T_map
   const Eigen::Vector3d ray_step_u = ifx * A.col(0);
   // The same in the map frame: p = z (R ray(u, v)) + origin.
   const Eigen::Vector3d map_ray_step_u = ifx * R.col(0);
-  // Locals instead of members in the pixel loop: the compiler cannot keep members in
-  // registers across the stores into the pooled sums (they might alias).
+  // Locals for the pixel loop: stores into the pooled sums could alias members, which
+  // would then be reloaded per pixel.
   const int top_level = params_.num_levels - 1;
   std::array<double, 12> depth2{}, inv_res{};
   for (int l = 0; l < top_level; ++l) depth2[l] = level_depth2_[l];

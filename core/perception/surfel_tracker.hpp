@@ -76,8 +76,9 @@ struct SurfelTrackerParams {
   // associated. false associates every level (more constraints, slower).
   bool skip_associated_parents = true;
   // Widens the basin of convergence: LM iteration i associates only scene levels
-  // >= coarse_start_level - i (finer levels join one per iteration). 0 = all levels from
-  // the start.
+  // >= coarse_start_level - i (finer levels join one per iteration; levels finer than the
+  // scene's finest node are empty, so the schedule ends there). 0 = all levels from the
+  // start.
   int coarse_start_level = 3;
   int min_matches = 20;     // fewer associations -> lost
   double max_jump_m = 0.3;  // model centre moved farther than this from the guess -> lost
