@@ -18,3 +18,7 @@ target_link_libraries(cocarry_sim_sensors
   PRIVATE embree Threads::Threads ${OpenCV_LIBS})
 target_include_directories(cocarry_sim_sensors SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(cocarry_sim INTERFACE cocarry_sim_sensors)
+# The renderer's per-pixel float loops vectorise only when the compiler may evaluate a
+# compare or a sqrt without regard to FP exception flags and errno, which nothing here
+# reads (the values are IEEE's either way).
+set_source_files_properties(rgbd_renderer.cpp PROPERTIES COMPILE_OPTIONS "-fno-trapping-math;-fno-math-errno")

@@ -111,6 +111,7 @@ RgbdRenderer::RgbdRenderer(const RgbdRendererParams& params) : params_(params) {
   ideal_depth_m_.assign(n, 0.0f);
   cos_incidence_.assign(n, 0.0f);
   candidate_hit_.assign(n, HitId{});
+  projector_x_.assign(n, 0.0f);
   state_.assign(n, kNoDepth);
   ray_x_.resize(static_cast<std::size_t>(k.width));
   ray_y_.resize(static_cast<std::size_t>(k.height));
@@ -291,20 +292,27 @@ std::size_t RgbdRenderer::cast_projector_rays(const Scene& scene, const FrameSet
   for (int y = tile_row * kTileH; y < (tile_row + 1) * kTileH; ++y) {
     const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
     const float ry = ray_y_[static_cast<std::size_t>(y)];
+    // The row's a_p first (a loop the compiler vectorises; nothing hit: +inf).
+    float* ap_row = projector_x_.data() + row;
+    for (int x = 0; x < w; ++x) {
+      const float z = ideal_depth_m_[row + static_cast<std::size_t>(x)];
+      const float a = ray_x_[static_cast<std::size_t>(x)] - b / (z > 0.0f ? z : 1.0f);
+      ap_row[x] = z > 0.0f ? a : kInf;
+    }
     // a_p of the pixels one and two columns right (inf: nothing hit or off the image),
     // and the least a_p three or more columns right.
     float ap1 = kInf, ap2 = kInf, min_ap3 = kInf;
     for (int x = w - 1; x >= 0; --x) {
       const std::size_t idx = row + static_cast<std::size_t>(x);
-      const float z = ideal_depth_m_[idx];
-      const float rx = ray_x_[static_cast<std::size_t>(x)];
-      const float ap = z > 0.0f ? rx - b / z : kInf;
+      const float ap = ap_row[x];
       if (state_[idx] == kCandidate) {
         bool needed = !f.cull_projector_rays || ap >= f.cull_edge || min_ap3 <= ap + f.cull_margin;
         if (!needed) {
-          // P and its tangent plane n.(X - P) = 0, n toward the camera.
+          // P and its tangent plane n.(X - P) = 0, n toward the camera (looked up once,
+          // when first needed).
+          const float z = ideal_depth_m_[idx], rx = ray_x_[static_cast<std::size_t>(x)];
           const Eigen::Vector3f p(z * rx, z * ry, z);
-          Eigen::Vector3f n;  // looked up once, when first needed
+          Eigen::Vector3f n;
           bool have_normal = false;
           const auto normal = [&]() -> const Eigen::Vector3f& {
             if (!have_normal) n = normal_toward_camera(s, f, candidate_hit_[idx], rx, ry);
@@ -324,6 +332,7 @@ std::size_t RgbdRenderer::cast_projector_rays(const Scene& scene, const FrameSet
           needed = needed || occludes(ap1, 1) || occludes(ap2, 2);
         }
         if (needed) {
+          const float z = ideal_depth_m_[idx], rx = ray_x_[static_cast<std::size_t>(x)];
           const Eigen::Vector3f hit = f.origin_world + z * (f.R_world_camera * Eigen::Vector3f(rx, ry, 1.0f));
           init_ray(shadow, lanes, f.projector_world, hit - f.projector_world, kShadowTfar, params_.ray_mask);
           valid[lanes] = -1;

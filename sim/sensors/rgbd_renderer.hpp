@@ -88,6 +88,7 @@ class RgbdRenderer {
   std::vector<float> ideal_depth_m_;  // 0 = no surface
   std::vector<float> cos_incidence_;
   std::vector<HitId> candidate_hit_;  // Embree's ids of each candidate pixel's hit
+  std::vector<float> projector_x_;    // a_p (cast_projector_rays) of the surface hit; +inf: none
   std::vector<std::uint8_t> state_;   // 0 = no depth, 1 = candidate, 2 = projector shadow
   std::vector<float> ray_x_, ray_y_;  // normalised image coordinates per column / row
   std::vector<float> inv_ray_norm_;   // per pixel: 1 / |(x, y, 1)| of its ray
