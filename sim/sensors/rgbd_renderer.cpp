@@ -69,7 +69,7 @@ struct RgbdRenderer::FrameSetup {
   std::uint64_t frame_noise_key = 0;
   float fb_per_step = 0;  // ir focal * baseline / disparity step [m]
   float cos_max_incidence = 0;
-  // Projector-ray culling (cast_projector_row); all in normalised image units.
+  // Projector-ray culling (cast_projector_rays); lengths in normalised image units.
   bool cull_projector_rays = false;
   float projector_b_m = 0;  // projector x in the camera frame
   float cull_margin = 0;    // just under one pixel
@@ -256,9 +256,9 @@ Eigen::Vector3f RgbdRenderer::normal_toward_camera(const detail::SceneImpl& s, c
 // has P's projector coordinate a_p = x/z - b/z (normalised image units). The camera
 // ray through any column the segment crosses inside an occluder hits that occluder or
 // something nearer, whose a_p is then <= P's. An occluder can be crossed between two
-// pixel rays, so every pixel counts with a margin of one pixel:
-// P needs a ray when some traced pixel right of it has a_p <= P's + 1 px. Of the two
-// nearest pixels only those in front of P's tangent plane count (P's own plane cannot
+// pixel rays, so every pixel counts with a margin of (just under) a pixel: P needs a ray
+// when some traced pixel right of it has a_p <= P's + 1 px. Of the two nearest pixels
+// only those in front of P's tangent plane count (P's own plane cannot
 // shadow it; without that test every surface whose depth falls to the right would be
 // cast). Missed are occluders no pixel ray hits at all (thinner than a pixel), and
 // those outside the field of view: pixels whose segment leaves the image farther than
@@ -357,8 +357,6 @@ void RgbdRenderer::finish_row(const FrameSetup& f, int y, RgbdFrame& out) {
     const std::size_t idx = static_cast<std::size_t>(y * w + x);
     float& out_z = out.depth_m[idx];
     out_z = 0.0f;
-    // Lateral noise: the pixel reports the depth measured at a jittered image position
-    // (nearest traced pixel), so depth edges wander while the colour image stays put.
     std::size_t src = idx;
     int sx = x, sy = y;
     if (lateral_) {

@@ -1,8 +1,9 @@
 #pragma once
 // Ray-cast Kinect v1: registered colour and depth of a Scene, with the error model of
 // kinect_model.hpp. Primary rays go in 16-wide coherent packets over 4x4 pixel tiles,
-// then a 16-wide packet of shadow rays toward the IR projector; then a second pass
-// removes pixels behind depth edges and adds noise and quantisation. Noise is a pure
+// then rays toward the IR projector, 16 to a packet, from the pixels whose depth row
+// admits a shadow; then a second pass removes pixels behind depth edges and adds noise
+// and quantisation. Noise is a pure
 // function of (seed, frame_index, pixel), so frames do not depend on thread count.
 // One renderer renders one frame at a time (it owns its workspace and worker threads);
 // use one renderer per camera.
