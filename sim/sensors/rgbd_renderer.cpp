@@ -243,7 +243,7 @@ std::size_t RgbdRenderer::trace_tile_row(const Scene& scene, const FrameSetup& f
 Eigen::Vector3f RgbdRenderer::normal_toward_camera(const detail::SceneImpl& s, const FrameSetup& f, HitId hit,
                                                    float rx, float ry) const {
   const detail::PartRecord& part = *s.triangle_parts[hit.geom][hit.prim];
-  const Eigen::Vector3f n = part.R_world_part * part.normals[hit.prim - part.first_tri];
+  const Eigen::Vector3f n = detail::world_normal(part, hit.prim - part.first_tri);
   const Eigen::Vector3f d = f.R_world_camera * Eigen::Vector3f(rx, ry, 1.0f);
   const float dn = n.x() * d.x() + n.y() * d.y() + n.z() * d.z();
   const Eigen::Vector3f n_camera = f.R_world_camera.transpose() * n;

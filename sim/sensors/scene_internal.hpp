@@ -78,14 +78,17 @@ struct SurfaceSample {
   Eigen::Vector3f normal_world;
 };
 
+// Unit normal of a part's triangle tri in world coordinates. Static parts skip the
+// product with their identity rotation: the same floats, and most pixels see them.
+inline Eigen::Vector3f world_normal(const PartRecord& part, unsigned tri) {
+  return part.in_world_frame ? part.normals[tri] : Eigen::Vector3f(part.R_world_part * part.normals[tri]);
+}
+
 inline SurfaceSample surface_at(const SceneImpl& s, unsigned geom_id, unsigned prim_id, float u, float v) {
   const PartRecord& part = *s.triangle_parts[geom_id][prim_id];
   const unsigned tri = prim_id - part.first_tri;
   SurfaceSample out;
-  // The same floats as the product with the identity, without it (most pixels see
-  // static geometry).
-  out.normal_world =
-      part.in_world_frame ? part.normals[tri] : Eigen::Vector3f(part.R_world_part * part.normals[tri]);
+  out.normal_world = world_normal(part, tri);
   out.albedo = part.mesh.colors[tri];
   if (part.mesh.textured[tri]) {
     const Eigen::Vector3i& t = part.mesh.triangles[tri];
