@@ -140,6 +140,12 @@ OptionError set_parcours(std::string_view v, Options& o) {
   return std::nullopt;
 }
 template <class Options>
+OptionError set_table(std::string_view v, Options& o) {
+  if (v != "paper" && v != "random") return "expected paper or random, got '" + std::string(v) + "'";
+  o.random_table = v == "random";
+  return std::nullopt;
+}
+template <class Options>
 OptionError set_seed(std::string_view v, Options& o) {
   return parse_integer<std::uint64_t>(v, 0, std::uint64_t{1} << 53, o.seed);
 }
@@ -185,7 +191,32 @@ const OptionSpec<RunOptions> kRunOptions[] = {
 };
 
 const OptionSpec<ExperimentOptions> kExperimentOptions[] = {
-    {"--parcours", "NAME|FILE", "parcours of the experiment; required", set_parcours<ExperimentOptions>},
+    {"--parcours", "NAME|FILE|generated[:DIFFICULTY]",
+     "parcours of the experiment, or one generated per trial from its seed (easy, paper or hard; "
+     "default paper); required",
+     [](std::string_view v, ExperimentOptions& o) -> Error {
+       if (v == "generated" || v.starts_with("generated:")) {
+         const std::string_view difficulty = v == "generated" ? "paper" : v.substr(10);
+         if (difficulty != "easy" && difficulty != "paper" && difficulty != "hard")
+           return "expected generated, generated:easy, generated:paper or generated:hard, got '" +
+                  std::string(v) + "'";
+         o.generated_difficulty = std::string(difficulty);
+       }
+       return set_parcours(v, o);
+     }},
+    {"--human", "paper|varied", "the paper's guide for every trial (default) or one drawn per trial",
+     [](std::string_view v, ExperimentOptions& o) -> Error {
+       if (v != "paper" && v != "varied") return "expected paper or varied, got '" + std::string(v) + "'";
+       o.population = std::string(v);
+       return std::nullopt;
+     }},
+    {"--table", "paper|random", "with generated parcours: the paper's table (default) or one drawn per trial",
+     set_table<ExperimentOptions>},
+    {"--no-reference", "", "skip the ideal passive partner's run per trial (no time ratio)",
+     [](std::string_view, ExperimentOptions& o) -> Error {
+       o.reference = false;
+       return std::nullopt;
+     }},
     {"--trials", "N", "number of trials, seeds S..S+N-1 (default 10)",
      [](std::string_view v, ExperimentOptions& o) -> Error {
        return parse_integer<int>(v, 1, 1000, o.trials);
@@ -255,11 +286,7 @@ const OptionSpec<GenerateParcoursOptions> kGenerateParcoursOptions[] = {
        return std::nullopt;
      }},
     {"--table", "paper|random", "the paper's table (default) or a random one",
-     [](std::string_view v, GenerateParcoursOptions& o) -> Error {
-       if (v != "paper" && v != "random") return "expected paper or random, got '" + std::string(v) + "'";
-       o.random_table = v == "random";
-       return std::nullopt;
-     }},
+     set_table<GenerateParcoursOptions>},
     {"--out", "FILE", "where to write the parcours JSON (default: standard output)",
      [](std::string_view v, GenerateParcoursOptions& o) -> Error {
        if (v.empty()) return "expected a file, got ''";

@@ -205,25 +205,49 @@ int run_trial_command(const RunOptions& options) {
 
 int run_experiment_command(const ExperimentOptions& options) {
   sim::ExperimentSpec spec;
-  if (!load(options.parcours, spec.trial.parcours)) return 2;
+  if (!options.generated_difficulty.empty())
+    spec.generated = sim::GeneratedParcoursSpec{*sim::difficulty_from_string(options.generated_difficulty),
+                                                options.random_table};
+  else if (options.random_table) {
+    std::fprintf(stderr, "cocarry: --table random: only with --parcours generated[:DIFFICULTY]\n");
+    return 2;
+  }
+  if (!spec.generated && !load(options.parcours, spec.trial.parcours)) return 2;
   if (!load_robot_knowledge(options.store, spec.trial)) return 2;
+  spec.population = *sim::population_from_string(options.population);
+  spec.reference = options.reference;
+  if (options.random_table) {
+    spec.models = std::make_shared<sim::TableModelCache>(spec.trial.robot_description, options.store.path());
+    std::fprintf(stderr, "other tables' models: learned on first use, kept in %s\n",
+                 (std::filesystem::path(options.store.path()).parent_path() / "models").c_str());
+  }
   spec.trial.seed = options.seed;
   spec.trials = options.trials;
   spec.threads = options.threads;
   const bool tty = isatty(fileno(stderr));
+  int failed = 0;
   auto progress = [&](const sim::TrialResult& r, int finished, int total) {
+    failed += r.success ? 0 : 1;
     if (tty) {
       const int width = 30, filled = width * finished / total;
-      std::fprintf(stderr, "\r[%.*s%*s] %d/%d trials", filled, "##############################",
-                   width - filled, "", finished, total);
+      std::fprintf(stderr, "\r[%.*s%*s] %d/%d trials, %d failed", filled, "##############################",
+                   width - filled, "", finished, total, failed);
       if (finished == total) std::fprintf(stderr, "\n");
     } else {
-      std::fprintf(stderr, "trial %d/%d (seed %llu): %s\n", finished, total,
-                   static_cast<unsigned long long>(r.seed), r.success ? "success" : r.failure.c_str());
+      std::fprintf(stderr, "trial %d/%d (seed %llu): %s%s%s\n", finished, total,
+                   static_cast<unsigned long long>(r.seed), r.success ? "success" : r.failure_cause.c_str(),
+                   r.success ? "" : ": ", r.failure.c_str());
     }
   };
-  const std::vector<sim::TrialResult> results = sim::run_experiment(spec, progress);
-  const sim::ExperimentSummary summary = sim::summarize_experiment(spec.trial.parcours.name, results);
+  std::vector<sim::TrialResult> results;
+  try {
+    results = sim::run_experiment(spec, progress);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cocarry: experiment: %s\n", e.what());
+    return 1;
+  }
+  const std::string name = spec.generated ? "generated:" + options.generated_difficulty : spec.trial.parcours.name;
+  const sim::ExperimentSummary summary = sim::summarize_experiment(name, results);
   if (options.json) {
     nlohmann::json out = sim::to_json(summary);
     out["results"] = nlohmann::json::array();

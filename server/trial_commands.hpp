@@ -37,7 +37,11 @@ struct RunOptions {
 
 struct ExperimentOptions {
   RobotFilesOptions store;
-  std::string parcours;
+  std::string parcours;              // a name, a file, or "generated[:difficulty]"
+  std::string generated_difficulty;  // set when parcours is "generated...": easy, paper or hard
+  std::string population = "paper";  // paper or varied
+  bool random_table = false;         // generated parcours only
+  bool reference = true;             // run the ideal passive partner for the time ratio
   int trials = 10;
   std::uint64_t seed = 1;
   bool json = false;

@@ -174,7 +174,8 @@ struct CarryRobot::Impl {
   // What the task sees this cycle, all from device data. `partner`: someone waiting at the
   // far side (the start condition); `partner_present`: someone at the far end of a held table.
   const CarryObservations& observe(double t_s, double dt_s, CarryPhase phase, bool partner,
-                                   bool partner_present, bool cancel, bool frame_processed) {
+                                   bool partner_present, bool cancel, bool device_error,
+                                   bool frame_processed) {
     const CarryRobotParams& p = params;
     const TableEstimate& table_now = table_estimate();
     obs = CarryObservations{};
@@ -194,6 +195,7 @@ struct CarryRobot::Impl {
     obs.lift_complete = trunk_at(grasp_trunk_m + p.geometry.lift_height_m);
     obs.lower_complete = trunk_at(grasp_trunk_m);
     obs.cancel_requested = cancel;
+    obs.device_error = device_error;
     // The approach's command is computed before the transition: its alignment is observed.
     base_aligned = false;
     approach_command = BaseTwist{};
@@ -584,8 +586,8 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
 
   const CarryPhase phase_before = state_.phase;
   CarryObservations obs =
-      m.observe(t_s, dt_s, phase_before, partner.has_value(), partner_present,
-                cancel_requested_ || read_status == DeviceStatus::error, snap.frame_processed);
+      m.observe(t_s, dt_s, phase_before, partner.has_value(), partner_present, cancel_requested_,
+                read_status == DeviceStatus::error, snap.frame_processed);
   obs.hands_at_grasp = state_.grasp_stage == GraspStage::close;
   m.obs.hands_at_grasp = obs.hands_at_grasp;
   if (step_carry(state_, obs, m.params.task)) m.enter_phase(state_, snap);

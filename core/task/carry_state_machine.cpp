@@ -47,6 +47,36 @@ CarryPhaseKind kind_of(CarryPhase phase) {
   }
 }
 
+const char* to_string(CarryFailure failure) {
+  switch (failure) {
+    case CarryFailure::none:
+      return "none";
+    case CarryFailure::canceled:
+      return "canceled";
+    case CarryFailure::device_error:
+      return "device_error";
+    case CarryFailure::no_partner:
+      return "no_partner";
+    case CarryFailure::approach_failed:
+      return "approach_failed";
+    case CarryFailure::grasp_failed:
+      return "grasp_failed";
+    case CarryFailure::not_lifted:
+      return "not_lifted";
+    case CarryFailure::lift_failed:
+      return "lift_failed";
+    case CarryFailure::grip_lost:
+      return "grip_lost";
+    case CarryFailure::tracking_lost:
+      return "tracking_lost";
+    case CarryFailure::partner_lost:
+      return "partner_lost";
+    case CarryFailure::release_failed:
+      return "release_failed";
+  }
+  return "unknown";
+}
+
 const char* to_string(CarryPhaseKind kind) {
   switch (kind) {
     case CarryPhaseKind::nominal:
@@ -104,8 +134,9 @@ void enter(CarryState& state, CarryPhase next, double t_s) {
   if (next == CarryPhase::regrasp) state.grasp_stage = GraspStage::realign;
 }
 
-void fail(CarryState& state, const char* reason, double t_s) {
+void fail(CarryState& state, CarryFailure cause, const char* reason, double t_s) {
   state.failure = reason;
+  state.failure_cause = cause;
   enter(state, CarryPhase::safe_stop, t_s);
 }
 
@@ -117,9 +148,13 @@ bool step_carry(CarryState& state, const CarryObservations& obs, const CarryPara
   const double in_phase_s = obs.t_s - state.phase_start_s;
   auto timed_out = [&](double limit_s) { return in_phase_s > limit_s; };
 
+  if (obs.device_error && before != CarryPhase::safe_stop) {
+    fail(state, CarryFailure::device_error, "a device reported an error", obs.t_s);
+    return true;
+  }
   if (obs.cancel_requested && before != CarryPhase::safe_stop) {
     state.canceled = true;
-    fail(state, "canceled by the user", obs.t_s);
+    fail(state, CarryFailure::canceled, "canceled by the user", obs.t_s);
     return true;
   }
   // Losing the grip while the table is held is checked before tracking: regrasping
@@ -127,7 +162,7 @@ bool step_carry(CarryState& state, const CarryObservations& obs, const CarryPara
   if (!holds_table(before) || obs.partner_present || state.partner_seen_s < 0) {
     state.partner_seen_s = obs.t_s;
   } else if (obs.t_s - state.partner_seen_s > params.partner_lost_s) {
-    fail(state, "the partner let go of the table and left", obs.t_s);
+    fail(state, CarryFailure::partner_lost, "the partner let go of the table and left", obs.t_s);
     return true;
   }
   if (holds_table(before) && obs.grip_lost) {
@@ -135,7 +170,7 @@ bool step_carry(CarryState& state, const CarryObservations& obs, const CarryPara
       // Setting the table down anyway: its end is on the floor, so let go.
       enter(state, CarryPhase::release, obs.t_s);
     } else if (state.regrasps >= params.max_regrasps) {
-      fail(state, "grip lost too often", obs.t_s);
+      fail(state, CarryFailure::grip_lost, "grip lost too often", obs.t_s);
     } else {
       ++state.regrasps;
       enter(state, CarryPhase::regrasp, obs.t_s);
@@ -153,31 +188,31 @@ bool step_carry(CarryState& state, const CarryObservations& obs, const CarryPara
       if (obs.partner_ready)
         enter(state, CarryPhase::approach, obs.t_s);
       else if (timed_out(params.partner_timeout_s))
-        fail(state, "no partner appeared", obs.t_s);
+        fail(state, CarryFailure::no_partner, "no partner appeared", obs.t_s);
       break;
     case CarryPhase::approach:
       if (obs.table_tracked && obs.base_aligned)
         enter(state, CarryPhase::grasp, obs.t_s);
       else if (timed_out(params.approach_timeout_s))
-        fail(state, "approach pose not reached", obs.t_s);
+        fail(state, CarryFailure::approach_failed, "approach pose not reached", obs.t_s);
       break;
     case CarryPhase::grasp:
       if (obs.hands_at_grasp && obs.grippers_closed)
         enter(state, CarryPhase::wait_lift, obs.t_s);
       else if (timed_out(params.grasp_timeout_s))
-        fail(state, "grasp not reached", obs.t_s);
+        fail(state, CarryFailure::grasp_failed, "grasp not reached", obs.t_s);
       break;
     case CarryPhase::wait_lift:
       if (obs.table_lifted)
         enter(state, CarryPhase::lift, obs.t_s);
       else if (timed_out(params.wait_lift_timeout_s))
-        fail(state, "the human never lifted the table", obs.t_s);
+        fail(state, CarryFailure::not_lifted, "the human never lifted the table", obs.t_s);
       break;
     case CarryPhase::lift:
       if (obs.lift_complete)
         enter(state, CarryPhase::follow, obs.t_s);
       else if (timed_out(params.lift_timeout_s))
-        fail(state, "lift not completed", obs.t_s);
+        fail(state, CarryFailure::lift_failed, "lift not completed", obs.t_s);
       break;
     case CarryPhase::follow:
       if (!obs.table_lifted) enter(state, CarryPhase::lower, obs.t_s);
@@ -196,19 +231,19 @@ bool step_carry(CarryState& state, const CarryObservations& obs, const CarryPara
       if (obs.grippers_open)
         enter(state, CarryPhase::done, obs.t_s);
       else if (timed_out(params.release_timeout_s))
-        fail(state, "grippers did not open", obs.t_s);
+        fail(state, CarryFailure::release_failed, "grippers did not open", obs.t_s);
       break;
     case CarryPhase::regrasp:
       if (obs.table_tracked && obs.hands_at_grasp && obs.grippers_closed)
         enter(state, CarryPhase::wait_lift, obs.t_s);
       else if (timed_out(params.approach_timeout_s))
-        fail(state, "regrasp failed", obs.t_s);
+        fail(state, CarryFailure::grasp_failed, "regrasp failed", obs.t_s);
       break;
     case CarryPhase::relocalize:
       if (obs.table_tracked && !obs.tracking_lost)
         enter(state, state.interrupted, obs.t_s);
       else if (timed_out(params.relocalize_timeout_s))
-        fail(state, "table lost and not found again", obs.t_s);
+        fail(state, CarryFailure::tracking_lost, "table lost and not found again", obs.t_s);
       break;
     case CarryPhase::safe_stop:
       // Safe means: base stopped, table lowered, grippers open; the control side

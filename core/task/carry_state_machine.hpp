@@ -86,7 +86,30 @@ struct CarryObservations {
   bool lower_complete = false;    // the trunk reached its set-down height
   bool grippers_open = false;     // both grippers report open
   bool cancel_requested = false;  // user cancel: stop safely
+  bool device_error = false;      // a device reported an error: stop safely
 };
+
+// Why a carry ended in failed (the task's own verdict, from device data).
+enum class CarryFailure : std::uint8_t {
+  none,
+  canceled,         // the user canceled
+  device_error,     // a device reported an error
+  no_partner,       // nobody came to the far end of the table
+  approach_failed,  // the approach pose was not reached
+  grasp_failed,     // the grasp (or a regrasp) was not reached
+  not_lifted,       // the human never lifted the table
+  lift_failed,      // the trunk did not reach its carry height
+  grip_lost,        // the grip slipped too often
+  tracking_lost,    // the table was lost and not found again
+  partner_lost,     // nobody at the far end of a held table: they let go
+  release_failed,   // the grippers did not open
+};
+inline constexpr CarryFailure kCarryFailures[] = {
+    CarryFailure::none,          CarryFailure::canceled,        CarryFailure::device_error,
+    CarryFailure::no_partner,    CarryFailure::approach_failed, CarryFailure::grasp_failed,
+    CarryFailure::not_lifted,    CarryFailure::lift_failed,     CarryFailure::grip_lost,
+    CarryFailure::tracking_lost, CarryFailure::partner_lost,    CarryFailure::release_failed};
+const char* to_string(CarryFailure failure);
 
 struct CarryParams {
   bool wait_for_partner = true;      // RoboCup demo: wait until the person appears
@@ -114,6 +137,7 @@ struct CarryState {
   double lowered_since_s = -1;  // when the robot's end was set down in `lower` (-1: not yet)
   double partner_seen_s = -1;   // last time the partner was at the far end of a held table
   std::string failure;          // set when the task ends in failed (or is heading there)
+  CarryFailure failure_cause = CarryFailure::none;
   bool canceled = false;
 };
 

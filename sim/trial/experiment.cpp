@@ -1,13 +1,55 @@
 #include "sim/trial/experiment.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
 
+#include "sim/world/passive_follower.hpp"
+
 namespace cocarry::sim {
+
+TrialConfig experiment_trial(const ExperimentSpec& spec, int index) {
+  TrialConfig config = spec.trial;
+  config.seed = spec.trial.seed + static_cast<std::uint64_t>(index);
+  config.render_threads = 1;
+  if (spec.population == Population::varied) config.world.human = sample_human(spec.population, config.seed);
+  if (spec.generated) {
+    ParcoursGeneratorParams params;
+    params.random_table = spec.generated->random_table;
+    params.max_trial_s = config.max_sim_time_s;
+    config.parcours =
+        generate_parcours(*config.robot_description, config.seed, spec.generated->difficulty, params).parcours;
+  }
+  if (config.parcours.table != spec.trial.parcours.table) {
+    if (!spec.models)
+      throw std::invalid_argument("experiment.models: required for the table of parcours " +
+                                  config.parcours.name);
+    config.table_model = spec.models->model(config.parcours.table);
+  }
+  return config;
+}
+
+TrialResult run_experiment_trial(const ExperimentSpec& spec, int index, TrialObserver* observer) {
+  const TrialConfig config = experiment_trial(spec, index);
+  TrialResult result = run_trial(config, observer);
+  result.population = to_string(spec.population);
+  if (spec.reference) {
+    WorldParams world = config.world;
+    world.seed = config.seed;  // the same human and the same hesitations as the trial's
+    PassiveTrialParams passive;
+    passive.max_sim_time_s = config.max_sim_time_s;
+    const PassiveTrialResult reference =
+        run_passive_trial(config.parcours, *config.robot_description, world, passive);
+    if (reference.goal_time_s > 0) result.reference_goal_time_s = reference.goal_time_s;
+    if (result.success && std::isfinite(result.reference_goal_time_s))
+      result.time_ratio = result.goal_time_s / result.reference_goal_time_s;
+  }
+  return result;
+}
 
 std::vector<TrialResult> run_experiment(const ExperimentSpec& spec, const TrialDone& on_done,
                                         const std::atomic<bool>* cancel) {
@@ -25,11 +67,8 @@ std::vector<TrialResult> run_experiment(const ExperimentSpec& spec, const TrialD
   auto worker = [&] {
     for (int i = next++; i < spec.trials; i = next++) {
       if (cancel && cancel->load()) return;
-      TrialConfig config = spec.trial;
-      config.seed = spec.trial.seed + static_cast<std::uint64_t>(i);
-      config.render_threads = 1;
       try {
-        TrialResult result = run_trial(config);
+        TrialResult result = run_experiment_trial(spec, i);
         std::lock_guard lock(mutex);
         results[i] = std::move(result);
         ++finished;

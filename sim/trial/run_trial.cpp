@@ -125,6 +125,41 @@ class TrialHooks final : public RunnerHooks {
   std::uint64_t deadline_misses_ = 0;
 };
 
+// Why a trial failed, in words and as one cause (TrialResult::failure_cause). The robot's
+// verdict comes first where it has one; what the world saw explains it further: a partner
+// "lost" who had given up or who had already set their end down at the goal.
+void classify_failure(const World& world, const CarryState& state, bool aborted, bool collided,
+                      TrialResult& result) {
+  const WorldScore& s = world.score();
+  if (aborted) {
+    result.failure = kAbortedFailure;
+    result.failure_cause = "aborted";
+  } else if (collided) {
+    const CollisionEvent& c = *std::find_if(s.collisions.begin(), s.collisions.end(),
+                                            [](const CollisionEvent& e) { return e.body != "human"; });
+    result.failure = "collision: " + c.body + " with " + c.other;
+    result.failure_cause = "collision";
+  } else if (!state.failure.empty()) {
+    result.failure = state.failure;
+    result.failure_cause = to_string(state.failure_cause);
+  } else if (!is_terminal(state.phase)) {
+    result.failure = "time limit reached in phase " + std::string(to_string(state.phase));
+    result.failure_cause = "timeout";
+  } else {
+    result.failure = "table not within the goal tolerance";
+    result.failure_cause = "goal_missed";
+  }
+  if (result.failure_cause == "partner_lost" || result.failure_cause == "timeout") {
+    const HumanPhase h = world.human().phase();
+    if (result.human_gave_up)
+      result.failure_cause = "partner_gave_up";
+    else if (result.failure_cause == "partner_lost" &&
+             (h == HumanPhase::at_goal || h == HumanPhase::lower || h == HumanPhase::release ||
+              h == HumanPhase::done))
+      result.failure_cause = "lowering_missed";
+  }
+}
+
 // The world's score and the robot's end state as the trial's result.
 void score(const TrialConfig& config, const World& world, const CarryRobot& robot, const RunnerResult& run,
            TrialResult& result) {
@@ -142,20 +177,15 @@ void score(const TrialConfig& config, const World& world, const CarryRobot& robo
   result.sim_time_s = world.now_s();
   result.tracker.relocalizations = robot.snapshot().relocalizations;
   result.tracker.global_registrations = robot.snapshot().global_registrations;
+  result.human_gave_up = s.human_gave_up_s >= 0;
   const CarryState& state = robot.state();
   const bool aborted = run.end == RunEnd::aborted;
-  result.success = !aborted && state.phase == CarryPhase::done && s.success;
+  const bool collided = std::any_of(s.collisions.begin(), s.collisions.end(),
+                                    [](const CollisionEvent& c) { return c.body != "human"; });
+  result.success = !aborted && !collided && state.phase == CarryPhase::done && s.success;
   if (result.success) return;
-  if (aborted)
-    result.failure = kAbortedFailure;
-  else if (!state.failure.empty())
-    result.failure = state.failure;
-  else if (!is_terminal(state.phase))
-    result.failure = "time limit reached in phase " + std::string(to_string(state.phase));
-  else if (!s.success)
-    result.failure = "table not within the goal tolerance";
+  classify_failure(world, state, aborted, collided, result);
 }
-
 }  // namespace
 
 TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {

@@ -26,8 +26,9 @@
 namespace cocarry::sim {
 namespace {
 
-Parcours training_room() {
+Parcours training_room(const TableDescription& table) {
   Parcours p;
+  p.table = table;
   p.name = "training";
   p.route_m = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0)};
   p.goal.table = {1, 0, 0};
@@ -61,18 +62,22 @@ void check(const TableModelLearningParams& p) {
 TableModelLearning learn_table_model(const hw::RobotDescription& robot,
                                      const TableModelLearningParams& params) {
   check(params);
-  const Parcours room = training_room();
+  const Parcours room = training_room(params.table);
   World world(room, robot, WorldParams{});
   WorldGroundTruth truth = world.ground_truth();
   // Only the table, the marker and the floor: the robot and the human are elsewhere.
   truth.robot.links.clear();
   truth.human.parts.clear();
   const TableGroundTruth& t = truth.table;
+  const TableDescription& table = params.table;
+  // The marker, the views and their target keep the place relative to the table's -x end
+  // that they have for the 1 m table they were chosen for.
+  const Eigen::Vector2d shift_m(-0.5 * (table.length_m - 1.0), 0.0);
   // The table frame sits on the top's upper face; the marker lies on the floor below.
   const Eigen::Isometry3d T_world_table = t.T_world_table;
-  const Eigen::Isometry3d T_table_floor = Eigen::Isometry3d(Eigen::Translation3d(0, 0, -t.height_m));
+  const Eigen::Isometry3d T_table_floor = Eigen::Isometry3d(Eigen::Translation3d(0, 0, -table.height_m));
   const Eigen::Isometry3d T_world_marker =
-      T_world_table * T_table_floor * planar(params.marker_origin_table_m, params.marker_yaw_rad);
+      T_world_table * T_table_floor * planar(params.marker_origin_table_m + shift_m, params.marker_yaw_rad);
   WorldSceneParams scene_params;
   scene_params.T_world_marker = T_world_marker;
   scene_params.marker.square_m = static_cast<float>(params.marker_square_m);
@@ -87,12 +92,12 @@ TableModelLearning learn_table_model(const hw::RobotDescription& robot,
   learning.max_features_per_view = params.features_per_view;
   const Eigen::Isometry3d T_board_table = T_world_marker.inverse() * T_world_table;
   learning.T_board_object = T_board_table;
-  const double hx = 0.5 * t.length_m + 0.03, hy = 0.5 * t.width_m + 0.03;
+  const double hx = 0.5 * table.length_m + 0.03, hy = 0.5 * table.width_m + 0.03;
   for (const Eigen::Vector2d& c : {Eigen::Vector2d(-hx, -hy), Eigen::Vector2d(hx, -hy),
                                    Eigen::Vector2d(hx, hy), Eigen::Vector2d(-hx, hy)})
     learning.hull_board_m.push_back((T_board_table * Eigen::Vector3d(c.x(), c.y(), 0)).head<2>());
   learning.min_height_m = 0.02;
-  learning.max_height_m = t.height_m + 0.03;
+  learning.max_height_m = table.height_m + 0.03;
   ModelLearner learner(learning);
 
   RgbdRendererParams render;
@@ -124,8 +129,9 @@ TableModelLearning learn_table_model(const hw::RobotDescription& robot,
     const double height_m = params.heights_m[(static_cast<std::size_t>(k) / nd) % nh];
     const Eigen::Vector3d eye =
         T_world_table *
-        Eigen::Vector3d(distance_m * std::cos(angle), distance_m * std::sin(angle), height_m - t.height_m);
-    const Eigen::Vector3d target = T_world_table * params.view_target_table_m;
+        Eigen::Vector3d(shift_m.x() + distance_m * std::cos(angle), distance_m * std::sin(angle),
+                        height_m - table.height_m);
+    const Eigen::Vector3d target = T_world_table * (params.view_target_table_m + Eigen::Vector3d(shift_m.x(), 0, 0));
     const Eigen::Isometry3d T_world_camera = look_at(eye, target);
     renderer.render(scene.scene(), T_world_camera, 0.0, static_cast<std::uint64_t>(k), frame);
     TrainingViewReport report;
@@ -181,7 +187,8 @@ void save_table_model(const ObjectModel& model, const std::string& path) {
 }
 
 ObjectModel load_or_learn_table_model(const hw::RobotDescription& robot, const std::string& path,
-                                      TableModelSource* source, const std::atomic<bool>* cancel) {
+                                      TableModelSource* source, const std::atomic<bool>* cancel,
+                                      const TableDescription& table) {
   namespace fs = std::filesystem;
   const auto start = std::chrono::steady_clock::now();
   TableModelSource s;
@@ -193,6 +200,7 @@ ObjectModel load_or_learn_table_model(const hw::RobotDescription& robot, const s
     s.loaded = true;
   } else {
     TableModelLearningParams params;
+    params.table = table;
     params.cancel = cancel;
     model = learn_table_model(robot, params).model;
     try {
@@ -213,35 +221,52 @@ TableModelCache::TableModelCache(std::shared_ptr<const hw::RobotDescription> rob
   if (!robot_) throw std::invalid_argument("TableModelCache: a robot description is required");
 }
 
-std::shared_ptr<const ObjectModel> TableModelCache::model() {
-  std::lock_guard learning(learn_mutex_);
-  if (auto ready = model_if_ready()) return ready;
+std::optional<std::string> TableModelCache::file_of(const TableDescription& table) const {
+  if (!file_ || table == TableDescription{}) return file_;
+  return (std::filesystem::path(*file_).parent_path() / "models" / (table_description_key(table) + ".bin"))
+      .string();
+}
+
+TableModelCache::Entry& TableModelCache::entry(const TableDescription& table) {
+  std::lock_guard lock(mutex_);
+  std::unique_ptr<Entry>& e = entries_[table_description_key(table)];
+  if (!e) e = std::make_unique<Entry>();
+  return *e;
+}
+
+std::shared_ptr<const ObjectModel> TableModelCache::model(const TableDescription& table) {
+  Entry& e = entry(table);
+  std::lock_guard learning(e.learning);
+  if (auto ready = model_if_ready(table)) return ready;
   TableModelSource source;
   std::shared_ptr<const ObjectModel> model;
-  if (file_) {
-    model =
-        std::make_shared<const ObjectModel>(load_or_learn_table_model(*robot_, *file_, &source, &cancel_));
+  if (const std::optional<std::string> file = file_of(table)) {
+    model = std::make_shared<const ObjectModel>(
+        load_or_learn_table_model(*robot_, *file, &source, &cancel_, table));
   } else {
     const auto start = std::chrono::steady_clock::now();
     TableModelLearningParams params;
+    params.table = table;
     params.cancel = &cancel_;
     model = std::make_shared<const ObjectModel>(learn_table_model(*robot_, params).model);
     source.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
   std::lock_guard lock(mutex_);
-  model_ = model;
-  source_ = source;
+  e.model = model;
+  e.source = source;
   return model;
 }
 
-std::shared_ptr<const ObjectModel> TableModelCache::model_if_ready() const {
+std::shared_ptr<const ObjectModel> TableModelCache::model_if_ready(const TableDescription& table) const {
   std::lock_guard lock(mutex_);
-  return model_;
+  const auto it = entries_.find(table_description_key(table));
+  return it == entries_.end() ? nullptr : it->second->model;
 }
 
-TableModelSource TableModelCache::source() const {
+TableModelSource TableModelCache::source(const TableDescription& table) const {
   std::lock_guard lock(mutex_);
-  return source_;
+  const auto it = entries_.find(table_description_key(table));
+  return it == entries_.end() ? TableModelSource{} : it->second->source;
 }
 
 }  // namespace cocarry::sim

@@ -13,6 +13,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -23,10 +24,15 @@
 
 #include "core/perception/object_model.hpp"
 #include "hw/robot/urdf_loader.hpp"
+#include "sim/world/table_description.hpp"
 
 namespace cocarry::sim {
 
 struct TableModelLearningParams {
+  // The table to learn, as its user describes it: the training room stands it beside the
+  // marker, and the hull the user would draw around it is its footprint. Views, marker and
+  // view target below are for the paper's 1 m table and move out with a longer one.
+  TableDescription table;
   int views = 24;               // training views at 640x480, 1..64
   std::uint64_t seed = 7;       // the rendered views' sensor noise
   int features_per_view = 500;  // SIFT features per view and resolution, at most
@@ -91,42 +97,53 @@ struct TableModelSource {
 // directory. Throws std::runtime_error naming the file on failure (nothing left behind).
 void save_table_model(const ObjectModel& model, const std::string& path);
 
-// Loads path if it exists, otherwise learns with default parameters (and `cancel`) and
-// saves it there (save_table_model). Throws std::runtime_error naming the file when it
-// cannot be read or is not a valid model.
+// Loads path if it exists, otherwise learns the described table with default parameters
+// (and `cancel`) and saves it there (save_table_model). Throws std::runtime_error naming
+// the file when it cannot be read or is not a valid model.
 ObjectModel load_or_learn_table_model(const hw::RobotDescription& robot, const std::string& path,
                                       TableModelSource* source = nullptr,
-                                      const std::atomic<bool>* cancel = nullptr);
+                                      const std::atomic<bool>* cancel = nullptr,
+                                      const TableDescription& table = {});
 
-// The robot's table model, learned or loaded once and shared read-only by every trial that
-// uses it; its owner (a server, a command) passes it to the trials explicitly. Thread-safe:
-// the first caller of model() loads or learns it, the others wait for it.
+// The robot's table models, one per table description, each learned or loaded once and
+// shared read-only by every trial that uses it; its owner (a server, a command) passes them
+// to the trials explicitly. Thread-safe: the first caller of model(d) loads or learns d's
+// model, later callers for d wait for it (other descriptions learn meanwhile).
 class TableModelCache {
  public:
-  // file: where the model is kept (loaded when it exists, otherwise learned and saved
-  // there); nullopt: learned in memory, nothing saved. The description builds the training
-  // world.
+  // file: where the default (paper's) table's model is kept, loaded when it exists,
+  // otherwise learned and saved there; other tables' models are kept beside it, in
+  // models/<table_description_key>.bin. nullopt: learned in memory, nothing saved.
   TableModelCache(std::shared_ptr<const hw::RobotDescription> robot, std::optional<std::string> file);
 
-  // The model, loaded or learned at the first call. Throws std::runtime_error when the
-  // file is not a valid model or learning failed or was canceled (a later call tries again).
-  std::shared_ptr<const ObjectModel> model();
-  // The model if model() has produced it already, else nullptr; never blocks.
-  std::shared_ptr<const ObjectModel> model_if_ready() const;
+  // The described table's model, loaded or learned at the first call. Throws
+  // std::runtime_error when the file is not a valid model or learning failed or was
+  // canceled (a later call tries again).
+  std::shared_ptr<const ObjectModel> model(const TableDescription& table = {});
+  // The model if model(table) has produced it already, else nullptr; never blocks.
+  std::shared_ptr<const ObjectModel> model_if_ready(const TableDescription& table = {}) const;
   // Stops a learning in progress (at its next view) and every later one: for shutdown.
   void cancel() { cancel_ = true; }
 
+  // The default table's file.
   const std::optional<std::string>& file() const { return file_; }
-  TableModelSource source() const;  // valid once model_if_ready() is not null
+  // Where the described table's model is kept (nullopt: in memory only).
+  std::optional<std::string> file_of(const TableDescription& table) const;
+  TableModelSource source(const TableDescription& table = {}) const;  // valid once model_if_ready()
 
  private:
+  struct Entry {
+    std::mutex learning;  // held while loading or learning
+    std::shared_ptr<const ObjectModel> model;  // guarded by the cache's mutex_
+    TableModelSource source;
+  };
+  Entry& entry(const TableDescription& table);
+
   std::shared_ptr<const hw::RobotDescription> robot_;
   std::optional<std::string> file_;
   std::atomic<bool> cancel_{false};
-  std::mutex learn_mutex_;  // held while loading or learning
   mutable std::mutex mutex_;
-  std::shared_ptr<const ObjectModel> model_;
-  TableModelSource source_;
+  std::map<std::string, std::unique_ptr<Entry>> entries_;  // by table_description_key
 };
 
 }  // namespace cocarry::sim

@@ -13,7 +13,8 @@ nlohmann::json to_json(const TrialResult& result);
 nlohmann::json to_json(const ExperimentSummary& summary);
 
 // The fields of a to_json(TrialResult) document that summarize_experiment reads (parcours,
-// seed, success, failure, waypoints, goal time, forces, sim and wall time), so that a
+// seed, success, failure and its cause, population, waypoints, goal and reference times,
+// collisions, forces, sim and wall time), so that a
 // stored result counts in Table I after a restart. Throws nlohmann::json::exception for a
 // document of another shape.
 TrialResult trial_result_from_json(const nlohmann::json& json);

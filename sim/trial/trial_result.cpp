@@ -1,5 +1,6 @@
 #include "sim/trial/trial_result.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -42,6 +43,31 @@ void mean_and_std(const std::vector<double>& values, double& mean, double& std_d
   std_dev = std::sqrt(squares / (n - 1));
 }
 
+// The figures that say how a population of trials went.
+void summarize_population(const std::vector<TrialResult>& trials, ExperimentSummary& summary) {
+  if (!trials.empty()) summary.population = trials.front().population;
+  summary.success_ci95 = wilson_interval_95(summary.successes, summary.trials);
+  std::vector<double> ratios, peaks;
+  std::map<std::string, int> causes;
+  for (const TrialResult& t : trials) {
+    if (std::isfinite(t.time_ratio)) ratios.push_back(t.time_ratio);
+    peaks.push_back(t.peak_force_n);
+    summary.collisions += static_cast<int>(t.collisions.size());
+    summary.trials_with_collisions += t.collisions.empty() ? 0 : 1;
+    if (!t.success) ++causes[t.failure_cause.empty() ? "unknown" : t.failure_cause];
+  }
+  summary.time_ratio_trials = static_cast<int>(ratios.size());
+  summary.time_ratio_median = quantile(ratios, 0.5);
+  summary.time_ratio_p90 = quantile(ratios, 0.9);
+  if (!peaks.empty()) {
+    summary.peak_force_median_n = quantile(peaks, 0.5);
+    summary.peak_force_p95_n = quantile(peaks, 0.95);
+  }
+  summary.failures_by_cause.assign(causes.begin(), causes.end());
+  std::stable_sort(summary.failures_by_cause.begin(), summary.failures_by_cause.end(),
+                   [](const auto& a, const auto& b) { return a.second > b.second; });
+}
+
 std::string cell(double value_s) {
   if (!std::isfinite(value_s)) return "-";
   char buffer[32];
@@ -50,6 +76,23 @@ std::string cell(double value_s) {
 }
 
 }  // namespace
+
+Interval wilson_interval_95(int successes, int trials) {
+  if (trials <= 0) return {0, 1};
+  constexpr double z = 1.959963984540054;
+  const double n = trials, p = successes / n, z2 = z * z;
+  const double centre = (p + z2 / (2 * n)) / (1 + z2 / n);
+  const double half = z * std::sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n);
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+double quantile(std::vector<double> values, double q) {
+  std::erase_if(values, [](double v) { return !std::isfinite(v); });
+  if (values.empty()) return kNotReached;
+  std::sort(values.begin(), values.end());
+  const double rank = std::ceil(std::clamp(q, 0.0, 1.0) * values.size());
+  return values[static_cast<std::size_t>(std::max(1.0, rank)) - 1];
+}
 
 ExperimentSummary summarize_experiment(const std::string& parcours, const std::vector<TrialResult>& trials) {
   ExperimentSummary summary;
@@ -81,6 +124,7 @@ ExperimentSummary summarize_experiment(const std::string& parcours, const std::v
     wall_s += t.wall_time_s;
   }
   summary.mean_force_mean_n = trials.empty() ? 0 : mean_force_sum / trials.size();
+  summarize_population(trials, summary);
   summary.real_time_factor = wall_s > 0 ? sim_s / wall_s : 0;
   for (DurationColumn& column : summary.columns) mean_and_std(column.values_s, column.mean_s, column.std_s);
 
@@ -134,6 +178,25 @@ std::string format_table_one(const ExperimentSummary& summary) {
                 summary.successes, summary.trials, summary.peak_force_max_n, summary.mean_force_mean_n,
                 summary.real_time_factor);
   out += line;
+  if (summary.trials > 0) {
+    std::snprintf(line, sizeof line, "success rate %.1f %% (95 %% CI %.1f-%.1f %%)", 100.0 * summary.successes / summary.trials,
+                  100.0 * summary.success_ci95.low, 100.0 * summary.success_ci95.high);
+    out += line;
+    if (summary.time_ratio_trials > 0) {
+      std::snprintf(line, sizeof line, "; time ratio to the ideal partner median %.2f, p90 %.2f (%d trials)",
+                    summary.time_ratio_median, summary.time_ratio_p90, summary.time_ratio_trials);
+      out += line;
+    }
+    std::snprintf(line, sizeof line, "\npeak interaction force median %.1f N, p95 %.1f N; collisions %d in %d trials\n",
+                  summary.peak_force_median_n, summary.peak_force_p95_n, summary.collisions,
+                  summary.trials_with_collisions);
+    out += line;
+  }
+  if (!summary.failures_by_cause.empty()) {
+    out += "failures:";
+    for (const auto& [cause, n] : summary.failures_by_cause) out += " " + cause + " " + std::to_string(n);
+    out += '\n';
+  }
   return out;
 }
 

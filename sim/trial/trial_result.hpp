@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace cocarry::sim {
@@ -34,15 +35,35 @@ struct TrackerStats {
   double ms_p95 = 0;
 };
 
+// Why a trial failed, one word for counting: the robot's own verdict
+// (to_string(CarryFailure): "grip_lost", "tracking_lost", "partner_lost", ...) refined
+// by what the world saw, or one of these.
+inline constexpr const char* kTrialFailureCauses[] = {
+    "aborted",          // the run was stopped from outside (server shutdown)
+    "collision",        // the robot or the table touched a wall, an obstacle or a person
+    "timeout",          // the time limit came with the task still running
+    "goal_missed",      // the carry ended but the table is not within the goal tolerance
+    "partner_gave_up",  // the human got stuck, set their end down and left
+    "lowering_missed",  // the human set their end down at the goal; the robot did not follow
+};
+
 struct TrialResult {
   std::string parcours;
   std::uint64_t seed = 0;
   bool success = false;
-  std::string failure;  // why it failed; empty on success
+  std::string failure;        // why it failed, in words; empty on success
+  std::string failure_cause;  // why it failed, one word (kTrialFailureCauses, CarryFailure); empty on success
+  std::string population;     // the human's population ("paper", "varied")
+  bool human_gave_up = false;  // the guide got stuck for good and set their end down
   // From the human's first step; kNotReached (NaN) when never reached.
   std::vector<std::string> waypoint_names;
   std::vector<double> waypoint_times_s;
   double goal_time_s = kNotReached;
+  // The same human and parcours with the ideal passive partner (passive_follower.hpp):
+  // its goal time, and this trial's goal time over it. kNotReached when either did not
+  // reach the goal or the reference was not run.
+  double reference_goal_time_s = kNotReached;
+  double time_ratio = kNotReached;
   std::array<double, 4> goal_leg_errors_m{kNotReached, kNotReached, kNotReached, kNotReached};
   std::vector<TrialCollision> collisions;
   double peak_force_n = 0;  // human-table interaction force
@@ -66,10 +87,33 @@ struct DurationColumn {
   double paper_std_s = kNotReached;
 };
 
+// A proportion's 95 % confidence interval (Wilson score interval: sound at small n and
+// at rates near 0 or 1, where the normal approximation is not).
+struct Interval {
+  double low = 0, high = 0;
+};
+Interval wilson_interval_95(int successes, int trials);
+
+// Nearest-rank quantile q in [0, 1] of the finite values; NaN when there are none.
+double quantile(std::vector<double> values, double q);
+
 struct ExperimentSummary {
-  std::string parcours;
+  std::string parcours;  // a parcours' name, or "generated:<difficulty>"
+  std::string population;
   int trials = 0;
   int successes = 0;
+  Interval success_ci95;
+  // Robot goal time over the ideal passive partner's, over the successful trials with a
+  // reference (time_ratio_trials of them); NaN when there are none.
+  int time_ratio_trials = 0;
+  double time_ratio_median = kNotReached;
+  double time_ratio_p90 = kNotReached;
+  double peak_force_median_n = 0;  // peak horizontal interaction force per trial
+  double peak_force_p95_n = 0;
+  int trials_with_collisions = 0;
+  int collisions = 0;
+  // Failed trials per TrialResult::failure_cause, by cause name.
+  std::vector<std::pair<std::string, int>> failures_by_cause;
   std::vector<std::uint64_t> seeds;
   std::vector<DurationColumn> columns;  // waypoints in order, then "goal"
   double peak_force_max_n = 0;

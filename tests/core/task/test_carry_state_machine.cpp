@@ -14,6 +14,7 @@ struct TransitionCase {
   std::function<void(CarryObservations&)> observe;
   double seconds_in_phase;
   CarryPhase expected;
+  CarryFailure cause = CarryFailure::none;  // the verdict recorded with it
 };
 
 class CarryTransitions : public ::testing::TestWithParam<TransitionCase> {};
@@ -31,6 +32,8 @@ TEST_P(CarryTransitions, FollowsTable) {
   const bool changed = step_carry(state, obs, params);
   EXPECT_EQ(to_string(state.phase), std::string(to_string(c.expected))) << c.name;
   EXPECT_EQ(changed, c.from != c.expected) << c.name;
+  EXPECT_STREQ(to_string(state.failure_cause), to_string(c.cause)) << c.name;
+  EXPECT_EQ(state.failure.empty(), c.cause == CarryFailure::none) << c.name;
 }
 
 using O = CarryObservations;
@@ -38,7 +41,8 @@ const std::vector<TransitionCase> kCases = {
     {"partner appears", CarryPhase::wait_partner, [](O& o) { o.partner_ready = true; }, 1,
      CarryPhase::approach},
     {"no partner yet", CarryPhase::wait_partner, [](O&) {}, 5, CarryPhase::wait_partner},
-    {"no partner ever", CarryPhase::wait_partner, [](O&) {}, 500, CarryPhase::safe_stop},
+    {"no partner ever", CarryPhase::wait_partner, [](O&) {}, 500, CarryPhase::safe_stop,
+     CarryFailure::no_partner},
     {"aligned to tracked table", CarryPhase::approach, [](O& o) { o.table_tracked = o.base_aligned = true; },
      3, CarryPhase::grasp},
     {"aligned but table not tracked", CarryPhase::approach, [](O& o) { o.base_aligned = true; }, 3,
@@ -49,7 +53,7 @@ const std::vector<TransitionCase> kCases = {
      CarryPhase::wait_lift},
     {"grippers closed on nothing reachable", CarryPhase::grasp, [](O& o) { o.grippers_closed = true; }, 2,
      CarryPhase::grasp},
-    {"grasp timeout", CarryPhase::grasp, [](O&) {}, 60, CarryPhase::safe_stop},
+    {"grasp timeout", CarryPhase::grasp, [](O&) {}, 60, CarryPhase::safe_stop, CarryFailure::grasp_failed},
     {"human lifts", CarryPhase::wait_lift, [](O& o) { o.table_lifted = true; }, 4, CarryPhase::lift},
     {"lift complete", CarryPhase::lift, [](O& o) { o.table_lifted = o.lift_complete = true; }, 2,
      CarryPhase::follow},
@@ -68,9 +72,19 @@ const std::vector<TransitionCase> kCases = {
      [](O& o) { o.table_tracked = o.hands_at_grasp = o.grippers_closed = true; }, 5, CarryPhase::wait_lift},
     {"relocalized resumes", CarryPhase::relocalize, [](O& o) { o.table_tracked = true; }, 1,
      CarryPhase::follow},
-    {"relocalize timeout", CarryPhase::relocalize, [](O&) {}, 30, CarryPhase::safe_stop},
+    {"relocalize timeout", CarryPhase::relocalize, [](O&) {}, 30, CarryPhase::safe_stop,
+     CarryFailure::tracking_lost},
+    {"approach timeout", CarryPhase::approach, [](O&) {}, 200, CarryPhase::safe_stop,
+     CarryFailure::approach_failed},
+    {"never lifted", CarryPhase::wait_lift, [](O&) {}, 500, CarryPhase::safe_stop, CarryFailure::not_lifted},
+    {"lift timeout", CarryPhase::lift, [](O& o) { o.table_lifted = true; }, 100, CarryPhase::safe_stop,
+     CarryFailure::lift_failed},
+    {"release timeout", CarryPhase::release, [](O&) {}, 100, CarryPhase::safe_stop,
+     CarryFailure::release_failed},
+    {"device error", CarryPhase::follow, [](O& o) { o.table_lifted = o.device_error = true; }, 1,
+     CarryPhase::safe_stop, CarryFailure::device_error},
     {"cancel", CarryPhase::follow, [](O& o) { o.table_lifted = o.cancel_requested = true; }, 1,
-     CarryPhase::safe_stop},
+     CarryPhase::safe_stop, CarryFailure::canceled},
     {"safe stop reached", CarryPhase::safe_stop, [](O& o) { o.lower_complete = o.grippers_open = true; }, 1,
      CarryPhase::failed},
     {"done stays done", CarryPhase::done, [](O& o) { o.grip_lost = o.cancel_requested = true; }, 1,
@@ -93,6 +107,7 @@ TEST(CarryStateMachine, RegraspsAreBounded) {
   EXPECT_EQ(state.phase, CarryPhase::safe_stop);
   EXPECT_EQ(state.regrasps, 2);
   EXPECT_EQ(state.failure, "grip lost too often");
+  EXPECT_EQ(state.failure_cause, CarryFailure::grip_lost);
 }
 
 TEST(CarryStateMachine, ReleasesOnlyAfterTheTableSettledDown) {
@@ -148,6 +163,7 @@ TEST(CarryStateMachine, PartnerGoneFromAHeldTableIsUnrecoverable) {
   }
   EXPECT_EQ(state.phase, CarryPhase::safe_stop);
   EXPECT_EQ(state.failure, "the partner let go of the table and left");
+  EXPECT_EQ(state.failure_cause, CarryFailure::partner_lost);
   EXPECT_NEAR(t, 7.0, 0.15);  // 2 s after the last sighting
   // Not holding the table (approach, regrasp ...), nobody is needed there.
   CarryState approach;

@@ -159,6 +159,7 @@ TEST(Recovery, PartnerLetsGoAndWalksAwayRobotStopsSafelyAndFails) {
   print("walked away", rec, r);
   EXPECT_FALSE(r.success);
   EXPECT_EQ(r.failure, "the partner let go of the table and left");
+  EXPECT_EQ(r.failure_cause, "partner_lost");  // they walked away mid-route: not a missed lowering
   EXPECT_TRUE(rec.saw_in_order({"follow", "safe_stop", "failed"})) << rec.joined();
   EXPECT_EQ(rec.phases.back(), "failed");
   EXPECT_EQ(rec.count("done"), 0) << rec.joined();

@@ -115,6 +115,7 @@ TEST(Trial, CancelStopsSafely) {
   const TrialResult r = run_trial(short_trial(60.0, 2), &cancel);
   EXPECT_FALSE(r.success);
   EXPECT_EQ(r.failure, "canceled by the user");
+  EXPECT_EQ(r.failure_cause, "canceled");
   EXPECT_LT(r.sim_time_s, 20.0);
 }
 
@@ -158,6 +159,7 @@ TEST(Trial, AbortEndsAPacedTrialMidSleep) {
   const TrialResult r = run_trial(config, &abort);
   const double after_first_cycle_s = std::chrono::duration<double>(Clock::now() - abort.first_cycle).count();
   EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.failure_cause, "aborted");
   EXPECT_EQ(r.failure, kAbortedFailure);
   EXPECT_LE(r.sim_time_s, 0.011);
   EXPECT_LT(after_first_cycle_s, 0.5);  // not the second the paced cycle would take

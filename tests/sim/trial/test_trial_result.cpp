@@ -98,6 +98,11 @@ TEST(TrialJson, StoredResultsReadBackGiveTheSameTableOne) {
     t.seed = seed;
     t.success = seed != 2;
     t.failure = seed == 2 ? "time limit" : "";
+    t.failure_cause = seed == 2 ? "timeout" : "";
+    t.population = "varied";
+    if (seed == 3) t.collisions.push_back({12.5, "table", "obstacle 2", 1.0, -0.5});
+    t.reference_goal_time_s = 75.0;
+    t.time_ratio = seed == 2 ? kNotReached : (80.0 + seed) / 75.0;
     t.waypoint_names = {"waypoint 1", "waypoint 2"};
     t.waypoint_times_s = {20.0 + seed, seed == 2 ? kNotReached : 60.0 + seed};
     t.goal_time_s = seed == 2 ? kNotReached : 80.0 + seed;
@@ -111,8 +116,54 @@ TEST(TrialJson, StoredResultsReadBackGiveTheSameTableOne) {
   EXPECT_EQ(to_json(summarize_experiment("parcours2", stored)),
             to_json(summarize_experiment("parcours2", original)));
   EXPECT_EQ(stored[1].failure, "time limit");
+  EXPECT_EQ(stored[1].failure_cause, "timeout");
+  EXPECT_EQ(stored[2].collisions.size(), 1u);
+  EXPECT_DOUBLE_EQ(stored[2].time_ratio, 83.0 / 75.0);
   EXPECT_TRUE(std::isnan(stored[1].goal_time_s));
   EXPECT_THROW(trial_result_from_json(nlohmann::json::object()), nlohmann::json::exception);
+}
+
+TEST(ExperimentSummary, WilsonIntervalMatchesPublishedValues) {
+  // Newcombe (1998), Table I style figures for the Wilson score interval.
+  const Interval a = wilson_interval_95(97, 100);
+  EXPECT_NEAR(a.low, 0.9155, 1e-4);
+  EXPECT_NEAR(a.high, 0.9897, 1e-4);
+  const Interval b = wilson_interval_95(10, 10);
+  EXPECT_NEAR(b.low, 0.7225, 1e-4);
+  EXPECT_DOUBLE_EQ(b.high, 1.0);
+  const Interval c = wilson_interval_95(0, 5);
+  EXPECT_DOUBLE_EQ(c.low, 0.0);
+  EXPECT_NEAR(c.high, 0.4345, 1e-4);
+}
+
+TEST(ExperimentSummary, PopulationFiguresAndFailuresByCause) {
+  std::vector<TrialResult> trials;
+  const char* causes[] = {"", "grip_lost", "", "collision", "grip_lost", "", "", "", "", ""};
+  for (int i = 0; i < 10; ++i) {
+    TrialResult t = trial(i + 1, 20, 30, causes[i][0] == 0);
+    t.failure_cause = causes[i];
+    t.population = "varied";
+    t.time_ratio = t.success ? 1.0 + 0.05 * i : kNotReached;
+    if (t.failure_cause == "collision") t.collisions.resize(2);
+    trials.push_back(t);
+  }
+  const ExperimentSummary s = summarize_experiment("generated:paper", trials);
+  EXPECT_EQ(s.population, "varied");
+  EXPECT_EQ(s.successes, 7);
+  EXPECT_NEAR(s.success_ci95.low, 0.3968, 1e-4);
+  EXPECT_NEAR(s.success_ci95.high, 0.8922, 1e-4);
+  // Ratios of the 7 successes: 1.00 1.10 1.25 1.30 1.35 1.40 1.45; nearest rank.
+  EXPECT_EQ(s.time_ratio_trials, 7);
+  EXPECT_DOUBLE_EQ(s.time_ratio_median, 1.30);
+  EXPECT_DOUBLE_EQ(s.time_ratio_p90, 1.45);
+  EXPECT_DOUBLE_EQ(s.peak_force_median_n, 50.0);  // 10 .. 100 N
+  EXPECT_DOUBLE_EQ(s.peak_force_p95_n, 100.0);
+  EXPECT_EQ(s.collisions, 2);
+  EXPECT_EQ(s.trials_with_collisions, 1);
+  ASSERT_EQ(s.failures_by_cause.size(), 2u);
+  EXPECT_EQ(s.failures_by_cause[0], (std::pair<std::string, int>{"grip_lost", 2}));
+  EXPECT_EQ(s.failures_by_cause[1], (std::pair<std::string, int>{"collision", 1}));
+  EXPECT_NE(format_table_one(s).find("failures: grip_lost 2 collision 1"), std::string::npos);
 }
 
 }  // namespace

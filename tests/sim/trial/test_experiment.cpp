@@ -1,0 +1,82 @@
+// Experiments over populations: what a trial's seed fixes (its human, its generated room
+// and table) and what each trial measures beside its own result (the time ratio to the
+// ideal passive partner).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "sim/trial/experiment.hpp"
+#include "sim/trial/trial_json.hpp"
+#include "tests/support/trial_support.hpp"
+
+namespace cocarry::sim {
+namespace {
+
+ExperimentSpec spec_for(const std::string& parcours) {
+  ExperimentSpec spec;
+  spec.trial = testing::trial_config(parcours, 5);
+  return spec;
+}
+
+TEST(Experiment, TheSeedFixesTheHumanOfTheVariedPopulation) {
+  ExperimentSpec spec = spec_for("parcours1");
+  spec.trial.world.human.lift_delay_s = 2.75;  // the paper population keeps the configured human
+  EXPECT_DOUBLE_EQ(experiment_trial(spec, 3).world.human.lift_delay_s, 2.75);
+  EXPECT_EQ(experiment_trial(spec, 3).seed, 8u);
+  spec.population = Population::varied;
+  const TrialConfig a = experiment_trial(spec, 0), b = experiment_trial(spec, 1);
+  EXPECT_DOUBLE_EQ(a.world.human.walk_speed_m_s, sample_human(Population::varied, 5).walk_speed_m_s);
+  EXPECT_DOUBLE_EQ(b.world.human.walk_speed_m_s, sample_human(Population::varied, 6).walk_speed_m_s);
+  EXPECT_NE(a.world.human.walk_speed_m_s, b.world.human.walk_speed_m_s);
+  EXPECT_EQ(a.parcours.name, "parcours1");
+}
+
+TEST(Experiment, GeneratedRoomsAndTablesComeFromTheSeedAndTheirModelsFromTheCache) {
+  ExperimentSpec spec = spec_for("parcours1");
+  spec.generated = GeneratedParcoursSpec{Difficulty::easy, true};
+  EXPECT_THROW(experiment_trial(spec, 0), std::invalid_argument) << "a random table needs a model cache";
+  // A cache that must not learn here: the test asks only which model it is asked for.
+  spec.models = std::make_shared<TableModelCache>(testing::cosero(), std::nullopt);
+  spec.models->cancel();
+  ParcoursGeneratorParams random_table;
+  random_table.random_table = true;
+  const Parcours expected = generate_parcours(*testing::cosero(), 5, Difficulty::easy, random_table).parcours;
+  ASSERT_NE(expected.table, TableDescription{});
+  try {
+    (void)experiment_trial(spec, 0);
+    FAIL() << "the canceled cache should have refused to learn";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("canceled"), std::string::npos) << e.what();
+  }
+  spec.generated->random_table = false;
+  const TrialConfig c = experiment_trial(spec, 0);
+  EXPECT_EQ(c.parcours.route_m, generate_parcours(*testing::cosero(), 5, Difficulty::easy).parcours.route_m);
+  EXPECT_EQ(c.table_model, spec.trial.table_model) << "the paper's table keeps the spec's model";
+}
+
+TEST(Experiment, EachTrialCarriesItsTimeRatioToTheIdealPartnerInSeedOrder) {
+  ExperimentSpec spec = spec_for("parcours1");
+  spec.trials = 2;
+  spec.threads = 2;
+  const std::vector<TrialResult> results = run_experiment(spec);
+  ASSERT_EQ(results.size(), 2u);
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const TrialResult& r = results[i];
+    EXPECT_EQ(r.seed, 5 + i);
+    EXPECT_EQ(r.population, "paper");
+    ASSERT_TRUE(r.success) << r.failure;
+    ASSERT_TRUE(std::isfinite(r.reference_goal_time_s));
+    EXPECT_GT(r.reference_goal_time_s, 10.0);
+    EXPECT_DOUBLE_EQ(r.time_ratio, r.goal_time_s / r.reference_goal_time_s);
+  }
+  // The same on one thread: the pool does not change a result.
+  spec.threads = 1;
+  const std::vector<TrialResult> again = run_experiment(spec);
+  ASSERT_EQ(again.size(), 2u);
+  EXPECT_DOUBLE_EQ(again[1].goal_time_s, results[1].goal_time_s);
+  EXPECT_DOUBLE_EQ(again[1].reference_goal_time_s, results[1].reference_goal_time_s);
+}
+
+}  // namespace
+}  // namespace cocarry::sim
