@@ -72,15 +72,17 @@ std::optional<SurfelTrackResult> TableEstimator::register_globally(const RgbdFra
   return r;
 }
 
-bool TableEstimator::update(const RgbdFrame& frame, TableMotion motion) {
+bool TableEstimator::update(const RgbdFrame& frame, TableMotion motion, const std::optional<GraspAnchor>& anchor) {
   TableEstimate& e = estimate_;
   const StampedPose& exposure = pose_at(frame.stamp_s);
   const Eigen::Isometry3d& T_base_cam = exposure.T_base_camera;
   const Eigen::Isometry3d& T_odom_base = exposure.T_odom_base;
   const bool held = motion == TableMotion::held;
   // A held table moves with the robot; a standing one stays put in the odometry frame.
-  const Eigen::Isometry3d T_base_table_guess =
+  Eigen::Isometry3d T_base_table_guess =
       (e.valid && held) ? e.T_base_table : T_odom_base.inverse() * e.T_odom_table;
+  if (e.valid && held && anchor)
+    T_base_table_guess.translation() = anchor->hands_mid_base - T_base_table_guess.linear() * anchor->grasp_mid_table;
   const Eigen::Isometry3d T_camera_guess = T_base_cam.inverse() * T_base_table_guess;
   // Without a current estimate the table is searched for by global registration first.
   // At the start the prior is the fallback at once. After a loss the old estimate is
@@ -116,6 +118,13 @@ bool TableEstimator::update(const RgbdFrame& frame, TableMotion motion) {
   e.lost = false;
   e.valid = true;
   e.T_base_table = T_base_cam * last_track_.T_camera_object;
+  e.anchor_offset_m = 0;
+  if (held && anchor) {
+    const Eigen::Vector3d anchored =
+        anchor->hands_mid_base - e.T_base_table.linear() * anchor->grasp_mid_table;
+    e.anchor_offset_m = (e.T_base_table.translation() - anchored).norm();
+    e.T_base_table.translation() = anchored;
+  }
   e.T_odom_table = T_odom_base * e.T_base_table;
   return true;
 }

@@ -48,12 +48,27 @@ struct TableEstimatorParams {
 // odometry frame; held by the robot it moves with the base.
 enum class TableMotion { standing, held };
 
+// Where the robot holds the table: the midpoint of its grasp points in the table frame and
+// of its hands in the base frame [m] (joint encoders and the robot model). Along the
+// table's length the camera, looking down that axis at the top's plane with the partner's
+// arms over the far edge, constrains a held table poorly: with some partners the tracker
+// settles 0.1-0.3 m off along it (bench figures in the README). The grip holds the
+// table's end where the hands are, so a held table's position comes from the hands and
+// its orientation (pitch above all: lift and lowering) from the camera.
+struct GraspAnchor {
+  Eigen::Vector3d grasp_mid_table = Eigen::Vector3d::Zero();
+  Eigen::Vector3d hands_mid_base = Eigen::Vector3d::Zero();
+};
+
 struct TableEstimate {
   bool valid = false;  // a pose has been taken at least once
   bool lost = false;   // the last `lost_frames` frames gave no pose
   Eigen::Isometry3d T_odom_table = Eigen::Isometry3d::Identity();
   // In the base frame at the exposure of the last frame taken.
   Eigen::Isometry3d T_base_table = Eigen::Isometry3d::Identity();
+  // Held tables: how far the tracked grasp midpoint was from the hands' in the last frame
+  // taken [m] (what the anchor corrected); 0 otherwise.
+  double anchor_offset_m = 0;
   int lost_frames = 0;           // consecutive frames without a pose
   int global_attempts = 0;       // frames given to global registration
   int global_registrations = 0;  // ... whose pose the tracker confirmed and that were taken
@@ -76,8 +91,9 @@ class TableEstimator {
                      const Eigen::Isometry3d& T_base_camera);
 
   // Registers a frame. Returns whether its pose was taken into the estimate; last_track()
-  // holds the registration either way.
-  [[nodiscard]] bool update(const RgbdFrame& frame, TableMotion motion);
+  // holds the registration either way. `anchor` (held tables only): where the hands hold it.
+  [[nodiscard]] bool update(const RgbdFrame& frame, TableMotion motion,
+                            const std::optional<GraspAnchor>& anchor = std::nullopt);
 
   const TableEstimate& estimate() const { return estimate_; }
   const SurfelTrackResult& last_track() const { return last_track_; }

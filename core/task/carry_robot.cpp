@@ -94,7 +94,6 @@ struct CarryRobot::Impl {
   double grasp_trunk_m = 0;
   double trunk_goal_m = 0;
   bool grippers_close = false;
-  int hand_error_frames = 0;  // consecutive frames with the hands off the grasp points
   double last_t_s = -1;
   BaseTwist base_command;  // of the previous cycle
   BaseTwist approach_command;
@@ -147,7 +146,9 @@ struct CarryRobot::Impl {
     // Held: also while relocalizing during a carry.
     const bool held =
         holds_table(state.phase) || (state.phase == CarryPhase::relocalize && holds_table(state.interrupted));
-    const bool taken = estimator.update(frame, held ? TableMotion::held : TableMotion::standing);
+    std::optional<GraspAnchor> anchor;
+    if (holds_table(state.phase)) anchor = grasp_anchor();
+    const bool taken = estimator.update(frame, held ? TableMotion::held : TableMotion::standing, anchor);
     snap.frame_processed = true;
     snap.track = estimator.last_track();
     if (!taken) return;
@@ -174,8 +175,7 @@ struct CarryRobot::Impl {
   // What the task sees this cycle, all from device data. `partner`: someone waiting at the
   // far side (the start condition); `partner_present`: someone at the far end of a held table.
   const CarryObservations& observe(double t_s, double dt_s, CarryPhase phase, bool partner,
-                                   bool partner_present, bool cancel, bool device_error,
-                                   bool frame_processed) {
+                                   bool partner_present, bool cancel, bool device_error) {
     const CarryRobotParams& p = params;
     const TableEstimate& table_now = table_estimate();
     obs = CarryObservations{};
@@ -190,8 +190,6 @@ struct CarryRobot::Impl {
     obs.grippers_closed = grippers_close && left_holds && right_holds;
     obs.grippers_open = left_gripper.opening > 0.9 && right_gripper.opening > 0.9;
     obs.grip_lost = holds_table(phase) && !(left_holds && right_holds);
-    if (frame_processed) count_hand_error_frame(phase, obs.table_tracked);
-    if (hand_error_frames >= p.grip.hand_error_frames) obs.grip_lost = true;
     obs.lift_complete = trunk_at(grasp_trunk_m + p.geometry.lift_height_m);
     obs.lower_complete = trunk_at(grasp_trunk_m);
     obs.cancel_requested = cancel;
@@ -218,23 +216,6 @@ struct CarryRobot::Impl {
       default:
         return false;
     }
-  }
-
-  // The hands against the tracked grasp points, while the table is held steady (while it
-  // is set down its pitch changes fast and the grippers' own report suffices). Only a
-  // mismatch that persists over several frames counts: one poor registration must not make
-  // the robot let go of a table it holds.
-  void count_hand_error_frame(CarryPhase phase, bool table_tracked) {
-    bool far = false;
-    if (holds_table(phase) && phase != CarryPhase::lower && table_tracked) {
-      const Eigen::Isometry3d T_base_torso_now = T_base_torso();
-      for (Side side : {Side::left, Side::right}) {
-        const Eigen::Vector3d hand = T_base_torso_now * measured_hand(side).translation();
-        far = far || (hand - table_estimate().T_base_table * grasp_point_table(side)).norm() >
-                         params.grip.max_hand_error_m;
-      }
-    }
-    hand_error_frames = far ? hand_error_frames + 1 : 0;
   }
 
   // Entry actions of the phase just entered.
@@ -457,6 +438,15 @@ struct CarryRobot::Impl {
     return std::abs(trunk.position - height_m) < params.approach.trunk_tolerance_m;
   }
 
+  GraspAnchor grasp_anchor() const {
+    const Eigen::Isometry3d T_base_torso_now = T_base_torso();
+    GraspAnchor a;
+    a.grasp_mid_table = 0.5 * (grasp_point_table(Side::left) + grasp_point_table(Side::right));
+    a.hands_mid_base = T_base_torso_now * (0.5 * (measured_hand(Side::left).translation() +
+                                                  measured_hand(Side::right).translation()));
+    return a;
+  }
+
   Eigen::Vector3d grasp_point_table(Side side) const {
     const double y =
         side == Side::left ? params.geometry.grasp_half_spacing_m : -params.geometry.grasp_half_spacing_m;
@@ -587,7 +577,7 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
   const CarryPhase phase_before = state_.phase;
   CarryObservations obs =
       m.observe(t_s, dt_s, phase_before, partner.has_value(), partner_present, cancel_requested_,
-                read_status == DeviceStatus::error, snap.frame_processed);
+                read_status == DeviceStatus::error);
   obs.hands_at_grasp = state_.grasp_stage == GraspStage::close;
   m.obs.hands_at_grasp = obs.hands_at_grasp;
   if (step_carry(state_, obs, m.params.task)) m.enter_phase(state_, snap);

@@ -61,8 +61,6 @@ struct ApproachParams {
 
 struct GripMonitorParams {
   double holding_effort = 0.4;     // gripper effort above which it holds the table
-  double max_hand_error_m = 0.12;  // tracked grasp point farther than this from the hand
-  int hand_error_frames = 5;       // ... in this many consecutive camera frames
 };
 
 // The carry's controller setting: the base follows the hands from a small dead range,

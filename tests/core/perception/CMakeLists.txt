@@ -3,6 +3,7 @@ add_library(cocarry_perception_testscene STATIC synthetic_scene.cpp)
 target_link_libraries(cocarry_perception_testscene PUBLIC cocarry_core_perception)
 
 cocarry_test(test_perception test_surfel_map.cpp test_surfel_tracker.cpp test_lift_detector.cpp test_model_learning.cpp
+  test_table_estimator.cpp
   LIBS cocarry_perception_testscene cocarry_core_perception LABELS unit)
 
 # bench_tracking: the surfel tracker vs PCL GICP / NDT (PCL only here, never in core).
