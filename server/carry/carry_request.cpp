@@ -6,7 +6,7 @@
 #include <utility>
 #include <variant>
 
-#include "sim/trial/run_trial.hpp"
+#include "sim/trial/experiment.hpp"
 #include "sim/world/parcours.hpp"
 
 namespace cocarry::server {
@@ -128,6 +128,18 @@ void apply_human(const json& overrides, sim::HumanParams& human) {
   }
 }
 
+// "generated" or "generated:<difficulty>": a parcours drawn per trial from its seed.
+std::optional<sim::Difficulty> generated_difficulty(const json& value) {
+  if (!value.is_string()) return std::nullopt;
+  const std::string& name = value.get_ref<const std::string&>();
+  if (name == "generated") return sim::Difficulty::paper;
+  if (!name.starts_with("generated:")) return std::nullopt;
+  const std::optional<sim::Difficulty> d = sim::difficulty_from_string(std::string_view(name).substr(10));
+  if (!d)
+    throw FieldError("parcours", "expected generated:easy, generated:paper or generated:hard, got " + shown(value));
+  return d;
+}
+
 sim::Parcours resolve_parcours(const json& value, const ParcoursSource& source) {
   if (value.is_string()) {
     const std::string name = value.get<std::string>();
@@ -150,12 +162,28 @@ sim::Parcours resolve_parcours(const json& value, const ParcoursSource& source) 
 }
 
 // Fields shared by tasks and experiments: parcours, seed, human, max_sim_time_s.
-void validate_common(const json& body, const ParcoursSource& source, json& out) {
+void validate_common(const json& body, const ParcoursSource& source, bool reference_default, json& out) {
   if (!body.contains("parcours")) throw FieldError("parcours", "required");
-  resolve_parcours(body.at("parcours"), source);
+  const bool generated = generated_difficulty(body.at("parcours")).has_value();
+  if (!generated) resolve_parcours(body.at("parcours"), source);
   out["parcours"] = body.at("parcours");
   out["seed"] = integer_field(body, "seed", 1, 0, kMaxSeed);
+  const json population = body.contains("population") ? body.at("population") : json("paper");
+  if (!population.is_string() || !sim::population_from_string(population.get<std::string>()))
+    throw FieldError("population", "must be \"paper\" or \"varied\", got " + shown(population));
+  out["population"] = population;
+  const json table = body.contains("table") ? body.at("table") : json("paper");
+  if (table != "paper" && table != "random")
+    throw FieldError("table", "must be \"paper\" or \"random\", got " + shown(table));
+  if (table == "random" && !generated)
+    throw FieldError("table", "\"random\" needs a generated parcours (\"generated:<difficulty>\")");
+  out["table"] = table;
+  const json reference = body.contains("reference") ? body.at("reference") : json(reference_default);
+  if (!reference.is_boolean()) throw FieldError("reference", "must be true or false, got " + shown(reference));
+  out["reference"] = reference;
   const json human = body.contains("human") ? body.at("human") : json::object();
+  if (population == "varied" && !human.empty())
+    throw FieldError("human", "the varied population draws each trial's human: give no human fields with it");
   sim::WorldParams world;
   apply_human(human, world.human);
   try {
@@ -171,12 +199,14 @@ void validate_common(const json& body, const ParcoursSource& source, json& out) 
 
 json validate_carry_request(const json& body, const ParcoursSource& parcours) {
   if (!body.is_object()) throw FieldError("body", "must be a JSON object");
-  refuse_unknown(body, {"type", "parcours", "seed", "pace", "human", "max_sim_time_s"}, "");
+  refuse_unknown(body, {"type", "parcours", "seed", "pace", "human", "max_sim_time_s", "population", "table",
+                        "reference"},
+                 "");
   json out = json::object();
   if (body.contains("type") && body.at("type") != "carry")
     throw FieldError("type", "must be \"carry\", got " + shown(body.at("type")));
   out["type"] = "carry";
-  validate_common(body, parcours, out);
+  validate_common(body, parcours, false, out);
   const json pace = body.contains("pace") ? body.at("pace") : json("fast");
   if (pace != "fast" && pace != "realtime")
     throw FieldError("pace", "must be \"realtime\" or \"fast\", got " + shown(pace));
@@ -186,9 +216,10 @@ json validate_carry_request(const json& body, const ParcoursSource& parcours) {
 
 json validate_experiment_request(const json& body, const ParcoursSource& parcours) {
   if (!body.is_object()) throw FieldError("body", "must be a JSON object");
-  refuse_unknown(body, {"parcours", "trials", "seed", "human", "max_sim_time_s"}, "");
+  refuse_unknown(body, {"parcours", "trials", "seed", "human", "max_sim_time_s", "population", "table", "reference"},
+                 "");
   json out = json::object();
-  validate_common(body, parcours, out);
+  validate_common(body, parcours, true, out);
   out["trials"] = integer_field(body, "trials", 10, 1, kMaxTrials);
   if (out["seed"].get<std::int64_t>() + out["trials"].get<std::int64_t>() - 1 > kMaxSeed)
     throw FieldError("seed", "seed + trials - 1 must be at most " + std::to_string(kMaxSeed));
@@ -203,6 +234,8 @@ json experiment_trial_request(const json& experiment, int index) {
   out["pace"] = "fast";
   out["human"] = experiment.at("human");
   out["max_sim_time_s"] = experiment.at("max_sim_time_s");
+  for (const char* key : {"population", "table", "reference"})
+    if (experiment.contains(key)) out[key] = experiment.at(key);
   return out;
 }
 
@@ -228,14 +261,22 @@ std::string validate_parcours_upload(const std::string& name, const json& body) 
   return text;
 }
 
-sim::TrialConfig trial_config(const json& request, const ParcoursSource& parcours) {
-  sim::TrialConfig config;
-  config.parcours = resolve_parcours(request.at("parcours"), parcours);
+sim::ExperimentSpec trial_spec(const json& request, const ParcoursSource& parcours) {
+  sim::ExperimentSpec spec;
+  spec.trials = 1;
+  sim::TrialConfig& config = spec.trial;
+  if (const std::optional<sim::Difficulty> d = generated_difficulty(request.at("parcours")))
+    spec.generated = sim::GeneratedParcoursSpec{*d, request.value("table", "paper") == "random"};
+  else
+    config.parcours = resolve_parcours(request.at("parcours"), parcours);
   config.seed = request.at("seed").get<std::uint64_t>();
   apply_human(request.at("human"), config.world.human);
   config.max_sim_time_s = request.at("max_sim_time_s").get<double>();
   config.pace = request.at("pace") == "realtime" ? 1.0 : 0.0;
-  return config;
+  // Requests stored before populations and reference runs existed lack these.
+  spec.population = *sim::population_from_string(request.value("population", "paper"));
+  spec.reference = request.value("reference", false);
+  return spec;
 }
 
 }  // namespace cocarry::server

@@ -11,7 +11,7 @@
 #include <string>
 
 namespace cocarry::sim {
-struct TrialConfig;
+struct ExperimentSpec;
 }
 
 namespace cocarry::server {
@@ -35,14 +35,20 @@ inline constexpr double kDefaultSimTimeS = 400.0;  // TrialConfig's default
 // The JSON text of a parcours by name (built-in or stored by the user), or nullopt.
 using ParcoursSource = std::function<std::optional<std::string>(const std::string& name)>;
 
-// POST /api/tasks: {"type":"carry","parcours":name|{object},"seed":1,"pace":"realtime"|"fast",
-// "human":{HumanParams field: value},"max_sim_time_s":400}. Returns the request with
-// defaults filled in (type carry, seed 1, pace fast, human {}, max_sim_time_s 400).
-// Unknown fields are refused. Throws FieldError.
+// POST /api/tasks: {"type":"carry","parcours":name|{object}|"generated:<difficulty>","seed":1,
+// "pace":"realtime"|"fast","population":"paper"|"varied","table":"paper"|"random",
+// "reference":false,"human":{HumanParams field: value},"max_sim_time_s":400}. A generated
+// parcours (difficulty easy, paper or hard; "generated" alone is paper) and, with
+// population varied, the human are drawn from the seed; table random (generated parcours
+// only) draws the room's table too; reference also runs the ideal passive partner for the
+// time ratio. Human fields only with population paper. Returns the request with defaults
+// filled in (type carry, seed 1, pace fast, population paper, table paper, reference
+// false, human {}, max_sim_time_s 400). Unknown fields are refused. Throws FieldError.
 nlohmann::json validate_carry_request(const nlohmann::json& body, const ParcoursSource& parcours);
 
-// POST /api/experiments: {"parcours":...,"trials":1..100,"seed":S,"human":{},
-// "max_sim_time_s":400}; defaults seed 1, trials 10. Throws FieldError.
+// POST /api/experiments: {"parcours":...,"trials":1..100,"seed":S,"population":...,
+// "table":...,"reference":true,"human":{},"max_sim_time_s":400}, the fields as for a task;
+// defaults seed 1, trials 10, reference true. Throws FieldError.
 nlohmann::json validate_experiment_request(const nlohmann::json& body, const ParcoursSource& parcours);
 
 // The carry request of trial `index` (seed + index, pace fast) of a validated experiment.
@@ -52,8 +58,10 @@ nlohmann::json experiment_trial_request(const nlohmann::json& experiment, int in
 // as a parcours. Returns the JSON text to store (its "name" set to `name`). Throws FieldError.
 std::string validate_parcours_upload(const std::string& name, const nlohmann::json& body);
 
-// The trial configuration of a validated carry request. Throws FieldError (e.g. when a
-// stored parcours it names has become invalid).
-sim::TrialConfig trial_config(const nlohmann::json& request, const ParcoursSource& parcours);
+// The one-trial experiment of a validated carry request (its trial's configuration, its
+// population, generated parcours and reference run); the caller adds the robot, the table
+// models and the pace's details. Throws FieldError (e.g. when a stored parcours it names
+// has become invalid).
+sim::ExperimentSpec trial_spec(const nlohmann::json& request, const ParcoursSource& parcours);
 
 }  // namespace cocarry::server

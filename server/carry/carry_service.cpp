@@ -8,7 +8,7 @@
 #include <limits>
 
 #include "server/carry/telemetry_json.hpp"
-#include "sim/trial/run_trial.hpp"
+#include "sim/trial/experiment.hpp"
 #include "sim/trial/trial_json.hpp"
 #include "sim/world/parcours.hpp"
 
@@ -431,14 +431,16 @@ void CarryService::run_task(std::int64_t id, const std::shared_ptr<std::atomic<b
   if (task->experiment_id != 0) store_.mark_experiment_running(task->experiment_id);
   publish_task(id, "running", "");
 
-  sim::TrialConfig config;
+  sim::ExperimentSpec spec;
   try {
-    config = trial_config(json::parse(task->request_json), parcours_source());
+    spec = trial_spec(json::parse(task->request_json), parcours_source());
   } catch (const std::exception& e) {
     finish(id, "failed", "", std::string("invalid request: ") + e.what(), task->experiment_id);
     return;
   }
+  sim::TrialConfig& config = spec.trial;
   config.robot_description = params_.robot;
+  spec.models = params_.models;
   try {
     config.table_model = params_.models->model();  // waits while the model is being learned
   } catch (const std::exception& e) {
@@ -446,13 +448,14 @@ void CarryService::run_task(std::int64_t id, const std::shared_ptr<std::atomic<b
     return;
   }
   config.pace = live ? params_.realtime_pace : 0.0;
-  config.render_threads = 1;
   if (live) config.telemetry_rate_hz = params_.live_telemetry_hz;
 
   Observer observer(*this, id, cancel, live);
   sim::TrialResult result;
   try {
-    result = sim::run_trial(config, &observer);
+    // Draws the generated parcours and the population's human, learns another table's
+    // model on first use, runs the trial and its reference.
+    result = sim::run_experiment_trial(spec, 0, &observer);
   } catch (const std::exception& e) {
     finish(id, "failed", "", std::string("trial failed to run: ") + e.what(), task->experiment_id);
     return;

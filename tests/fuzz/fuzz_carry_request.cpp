@@ -7,7 +7,7 @@
 
 #include "server/carry/carry_request.hpp"
 #include "server/client_json.hpp"
-#include "sim/trial/run_trial.hpp"
+#include "sim/trial/experiment.hpp"
 #include "sim/world/parcours.hpp"
 #include "tests/fuzz/fuzz_util.hpp"
 
@@ -30,13 +30,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!body.ok()) return 0;
   try {
     const nlohmann::json valid = server::validate_carry_request(body.value, source);
-    [[maybe_unused]] const sim::TrialConfig config = server::trial_config(valid, source);
+    [[maybe_unused]] const sim::ExperimentSpec spec = server::trial_spec(valid, source);
   } catch (const server::FieldError&) {
   }
   try {
     const nlohmann::json valid = server::validate_experiment_request(body.value, source);
     const nlohmann::json last = server::experiment_trial_request(valid, valid.at("trials").get<int>() - 1);
-    [[maybe_unused]] const sim::TrialConfig config = server::trial_config(last, source);
+    [[maybe_unused]] const sim::ExperimentSpec spec = server::trial_spec(last, source);
   } catch (const server::FieldError&) {
   }
   try {

@@ -3,7 +3,7 @@
 #include <string>
 
 #include "server/carry/carry_request.hpp"
-#include "sim/trial/run_trial.hpp"
+#include "sim/trial/experiment.hpp"
 #include "sim/world/parcours.hpp"
 
 namespace cocarry::server {
@@ -95,13 +95,53 @@ TEST(CarryRequest, TrialConfigCarriesTheRequest) {
                                          {"human", {{"speed_scale", 0.8}, {"drag_too_hard", true}}},
                                          {"max_sim_time_s", 12.5}},
                                         builtins);
-  const sim::TrialConfig c = trial_config(v, builtins);
+  const sim::ExperimentSpec spec = trial_spec(v, builtins);
+  const sim::TrialConfig& c = spec.trial;
+  EXPECT_EQ(spec.population, sim::Population::paper);
+  EXPECT_FALSE(spec.generated);
+  EXPECT_FALSE(spec.reference);
   EXPECT_EQ(c.parcours.name, "parcours2");
   EXPECT_EQ(c.seed, 42u);
   EXPECT_DOUBLE_EQ(c.pace, 1.0);
   EXPECT_DOUBLE_EQ(c.world.human.speed_scale, 0.8);
   EXPECT_TRUE(c.world.human.drag_too_hard);
   EXPECT_DOUBLE_EQ(c.max_sim_time_s, 12.5);
+}
+
+TEST(CarryRequest, PopulationsGeneratedParcoursAndTables) {
+  auto field = [](const json& body) -> std::string {
+    try {
+      validate_carry_request(body, builtins);
+    } catch (const FieldError& e) {
+      return e.field();
+    }
+    return "";
+  };
+  EXPECT_EQ(field({{"parcours", "generated:medium"}}), "parcours");
+  EXPECT_EQ(field({{"parcours", "parcours1"}, {"population", "tall"}}), "population");
+  EXPECT_EQ(field({{"parcours", "parcours1"}, {"table", "random"}}), "table") << "random tables need a generated room";
+  EXPECT_EQ(field({{"parcours", "generated"}, {"table", "round"}}), "table");
+  EXPECT_EQ(field({{"parcours", "generated"}, {"reference", 1}}), "reference");
+  EXPECT_EQ(field({{"parcours", "parcours1"}, {"population", "varied"}, {"human", {{"speed_scale", 0.8}}}}),
+            "human");
+  const json v = validate_carry_request(
+      {{"parcours", "generated:hard"}, {"seed", 9}, {"population", "varied"}, {"table", "random"}}, builtins);
+  EXPECT_EQ(v.at("reference"), false);
+  const sim::ExperimentSpec spec = trial_spec(v, builtins);
+  ASSERT_TRUE(spec.generated);
+  EXPECT_EQ(spec.generated->difficulty, sim::Difficulty::hard);
+  EXPECT_TRUE(spec.generated->random_table);
+  EXPECT_EQ(spec.population, sim::Population::varied);
+  EXPECT_EQ(spec.trial.seed, 9u);
+  // An experiment passes them on to every trial, and runs the reference by default.
+  const json e = validate_experiment_request({{"parcours", "generated"}, {"population", "varied"}, {"trials", 3}},
+                                             builtins);
+  EXPECT_EQ(e.at("reference"), true);
+  const json trial = experiment_trial_request(e, 2);
+  EXPECT_EQ(trial.at("population"), "varied");
+  EXPECT_EQ(trial.at("parcours"), "generated");
+  EXPECT_EQ(trial.at("seed"), 3);
+  EXPECT_TRUE(trial_spec(validate_carry_request(trial, builtins), builtins).reference);
 }
 
 TEST(ExperimentRequest, RangesAndTrialSeeds) {
