@@ -35,6 +35,9 @@ double step_length_m(double speed_m_s, double body_height_m) {
 constexpr double kHesitationBlend_s = 0.4;
 // How fast a walker steers back onto their line after their heading wandered off.
 constexpr double kSteerBack_s = 3.0;
+// Time constant of the body's heading following the walker's intent: about half a stride
+// (strides take 1.0-1.2 s at 0.2-0.5 m/s, Grieve & Gear 1966).
+constexpr double kHeadingFollow_s = 0.5;
 // Below this fraction of their pace a pulling person makes no headway (stuck); above the
 // upper one they are getting on again.
 constexpr double kStuckRate = 0.1, kMovingRate = 0.5;
@@ -203,12 +206,18 @@ void HumanGuide::update_gait(double dt_s, double ref_speed_m_s) {
     const double tau = params_.heading_noise_time_s;
     const double n = random_.normal();
     if (moving) {
-      heading_error_rad_ +=
-          -heading_error_rad_ * dt_s / tau + params_.heading_noise_rad * std::sqrt(2 * dt_s / tau) * n;
+      heading_drift_rad_ +=
+          -heading_drift_rad_ * dt_s / tau + params_.heading_noise_rad * std::sqrt(2 * dt_s / tau) * n;
+      // The body follows the wandering intent smoothly: the heading of a walking person
+      // turns over about a step, it does not jitter from one millisecond to the next (the
+      // drift itself, a random walk pulled back, has no bounded rate: differentiated by
+      // the hands' damping it made force spikes of up to 2 x 150 N, on every partner alike).
+      heading_error_rad_ += (heading_drift_rad_ - heading_error_rad_) * std::min(1.0, dt_s / kHeadingFollow_s);
       heading_offset_m_ +=
           (ref_speed_m_s * std::sin(heading_error_rad_) - heading_offset_m_ / kSteerBack_s) * dt_s;
     } else {
-      heading_error_rad_ -= heading_error_rad_ * dt_s / tau;
+      heading_drift_rad_ -= heading_drift_rad_ * dt_s / tau;
+      heading_error_rad_ += (heading_drift_rad_ - heading_error_rad_) * std::min(1.0, dt_s / kHeadingFollow_s);
       heading_offset_m_ -= heading_offset_m_ * dt_s / kSteerBack_s;
     }
   }

@@ -223,7 +223,8 @@ class HumanGuide {
   double cruise_m_s_ = 0.35;  // their cruise speed along the route
   double step_length_m_ = 0.5;
   double sway_gain_ = 0;                 // 0..1, follows their walking speed
-  double heading_error_rad_ = 0;         // heading noise state
+  double heading_drift_rad_ = 0;         // heading noise state: where they mean to head
+  double heading_error_rad_ = 0;         // ... and where the body heads, following it smoothly
   double heading_offset_m_ = 0;          // lateral drift it causes
   std::vector<Hesitation> hesitations_;  // in route order
   std::size_t next_hesitation_ = 0;
