@@ -1,2 +1,4 @@
 # tests for hw/
 cocarry_test(test_hw_urdf_loader test_urdf_loader.cpp LIBS cocarry_hw LABELS hw)
+cocarry_test(test_hw_dxl_protocol test_dxl_protocol.cpp LIBS cocarry_hw_dynamixel LABELS hw)
+cocarry_test(test_hw_dxl_control_table test_dxl_control_table.cpp LIBS cocarry_hw_dynamixel LABELS hw)
