@@ -4,3 +4,4 @@ add_library(cocarry_hw_dynamixel STATIC protocol.cpp control_table.cpp models.cp
   joint_servo.cpp)
 target_include_directories(cocarry_hw_dynamixel PUBLIC ${COCARRY_SOURCE_DIR})
 target_link_libraries(cocarry_hw_dynamixel PUBLIC cocarry_core_devices PRIVATE Boost::headers Threads::Threads)
+add_subdirectory(emulator)

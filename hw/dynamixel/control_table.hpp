@@ -93,7 +93,7 @@ struct ModelSpec {
   SignEncoding load_encoding = SignEncoding::direction_bit10;
 
   bool has_sync_read = false;  // 2.0 SYNC_READ
-  bool has_bulk_read = false;  // 1.0 BULK_READ exists on MX only; none of these
+  bool has_bulk_read = false;  // 1.0 BULK_READ: the MX series only
 
   // The register, or nullptr if this model has none.
   const RegisterSpec* find(Reg reg) const;

@@ -1,5 +1,5 @@
 // The control tables, as the ROBOTIS e-manual gives them (emanual.robotis.com/docs/en/dxl/...):
-// rx/rx-28, rx/rx-64, ex/ex-106+ (Protocol 1.0) and x/xm540-w270 (Protocol 2.0). Only the
+// rx/rx-28, rx/rx-64, ex/ex-106+, mx/mx-64 (Protocol 1.0) and x/xm540-w270 (Protocol 2.0). Only the
 // registers a driver or the emulator touches are listed; the emulator keeps the whole
 // table's bytes.
 #include <array>
@@ -55,6 +55,9 @@ constexpr std::array<RegisterSpec, 22> ex_table() {
 constexpr auto kRx28Registers = v1_table(28, 1023);
 constexpr auto kRx64Registers = v1_table(64, 1023);
 constexpr auto kEx106Registers = ex_table();
+// The MX-64 in Protocol 1.0 keeps the RX layout for every register listed (its PID gains
+// replace the compliance bytes 26..29, which are not listed) and adds BULK_READ.
+constexpr auto kMx64Registers = v1_table(310, 4095);
 
 // XM540-W270, Protocol 2.0.
 constexpr std::array<RegisterSpec, 22> kXm540Registers{{
@@ -87,7 +90,7 @@ constexpr std::array<RegisterSpec, 22> kXm540Registers{{
 constexpr double kV1SpeedUnit = 0.111 * kRpm;  // "about 0.111 rpm"
 constexpr double kXSpeedUnit = 0.229 * kRpm;
 
-const std::array<ModelSpec, 4> kModels{{
+const std::array<ModelSpec, 5> kModels{{
     {.name = "RX-28",
      .model_number = 28,
      .protocol = Protocol::v1,
@@ -145,6 +148,25 @@ const std::array<ModelSpec, 4> kModels{{
      .torque_fraction_per_unit = 1.0 / 1023.0,
      .torque_limit_max_units = 1023,
      .load_encoding = SignEncoding::direction_bit10},
+    {.name = "MX-64",
+     .model_number = 310,
+     .protocol = Protocol::v1,
+     .registers = kMx64Registers,
+     .table_size = 74,
+     .position_min_ticks = 0,
+     .position_max_ticks = 4095,
+     .position_center_ticks = 2048,
+     .rad_per_tick = 2.0 * M_PI / 4096.0,  // 0.088 degrees
+     .rad_s_per_speed_unit = 0.114 * kRpm,
+     .no_load_speed_rad_s = 63 * kRpm,
+     .speed_encoding = SignEncoding::direction_bit10,
+     .speed_max_units = 1023,
+     .stall_torque_nm = 6.0,  // at 12 V, 4.1 A
+     .stall_voltage_v = 12.0,
+     .torque_fraction_per_unit = 1.0 / 1023.0,
+     .torque_limit_max_units = 1023,
+     .load_encoding = SignEncoding::direction_bit10,
+     .has_bulk_read = true},
     {.name = "XM540-W270",
      .model_number = 1120,
      .protocol = Protocol::v2,

@@ -2,3 +2,4 @@
 cocarry_test(test_hw_urdf_loader test_urdf_loader.cpp LIBS cocarry_hw LABELS hw)
 cocarry_test(test_hw_dxl_protocol test_dxl_protocol.cpp LIBS cocarry_hw_dynamixel LABELS hw)
 cocarry_test(test_hw_dxl_control_table test_dxl_control_table.cpp LIBS cocarry_hw_dynamixel LABELS hw)
+cocarry_test(test_hw_dxl_emulator test_dxl_emulator.cpp LIBS cocarry_hw_dxl_emulator LABELS hw)

@@ -4,31 +4,19 @@
 #include <gtest/gtest.h>
 
 #include <random>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "hw/dynamixel/protocol.hpp"
+#include "tests/hw/dxl_bytes.hpp"
 
 namespace cocarry::hw::dxl {
 namespace {
 
-std::vector<std::uint8_t> hex(const std::string& text) {
-  std::istringstream in(text);
-  std::vector<std::uint8_t> out;
-  std::string byte;
-  while (in >> byte) out.push_back(static_cast<std::uint8_t>(std::stoul(byte, nullptr, 16)));
-  return out;
-}
+using testing::hex;
+using testing::instruction;
 
 std::vector<std::uint8_t> bytes(const Packet& p) { return {p.bytes.begin(), p.bytes.begin() + p.size}; }
-
-std::vector<std::uint8_t> instruction(Protocol protocol, std::uint8_t id, std::uint8_t inst,
-                                      const std::vector<std::uint8_t>& params) {
-  Packet p;
-  EXPECT_TRUE(encode_instruction(protocol, id, inst, params, p));
-  return bytes(p);
-}
 
 std::vector<std::uint8_t> status(Protocol protocol, std::uint8_t id, std::uint8_t error,
                                  const std::vector<std::uint8_t>& params) {

@@ -1,0 +1,131 @@
+#include "hw/dynamixel/emulator/pty_bus.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <pty.h>
+#include <sys/prctl.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+
+namespace cocarry::hw::dxl::emu {
+
+using Clock = std::chrono::steady_clock;
+
+PtyBus::PtyBus(BusEmulator& emulator, PtyBusParams params)
+    : emulator_(emulator),
+      params_(params),
+      byte_time_(std::chrono::nanoseconds(static_cast<std::int64_t>(10e9 / params.baud))),
+      modelled_until_(Clock::now()) {
+  char name[256] = {};
+  if (::openpty(&master_, &slave_, name, nullptr, nullptr) != 0)
+    throw std::runtime_error(std::string("openpty: ") + std::strerror(errno));
+  device_ = name;
+  // Raw from the start, so nothing the driver has not configured yet is echoed or mangled.
+  termios t{};
+  if (::tcgetattr(slave_, &t) == 0) {
+    ::cfmakeraw(&t);
+    (void)::tcsetattr(slave_, TCSANOW, &t);
+  }
+  ::fcntl(master_, F_SETFL, ::fcntl(master_, F_GETFL) | O_NONBLOCK);
+  thread_ = std::thread([this] { serve(); });
+}
+
+PtyBus::~PtyBus() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+  ::close(master_);
+  ::close(slave_);  // held open so that the master never sees a hang-up between drivers
+}
+
+PtyBusStats PtyBus::stats() const {
+  std::lock_guard lock(mutex_);
+  return stats_;
+}
+
+void PtyBus::inject(std::span<const std::uint8_t> bytes) {
+  std::size_t at = 0;
+  while (at < bytes.size() && !stop_) {
+    const ssize_t n = ::write(master_, bytes.data() + at, bytes.size() - at);
+    if (n > 0) {
+      at += static_cast<std::size_t>(n);
+      continue;
+    }
+    if (n < 0 && errno != EAGAIN && errno != EINTR) return;
+    pollfd p{master_, POLLOUT, 0};
+    (void)::poll(&p, 1, 5);
+  }
+}
+
+void PtyBus::catch_up() {
+  const auto now = Clock::now();
+  const double dt = std::chrono::duration<double>(now - modelled_until_).count();
+  if (dt > 0) emulator_.advance(dt);
+  modelled_until_ = now;
+}
+
+void PtyBus::send_paced(const std::vector<std::uint8_t>& bytes, Clock::time_point start) {
+  const auto slice = std::chrono::nanoseconds(static_cast<std::int64_t>(params_.slice_s * 1e9));
+  std::size_t sent = 0;
+  while (sent < bytes.size() && !stop_) {
+    const auto now = Clock::now();
+    // Bytes whose stop bit has passed by now.
+    const auto due_count = now < start ? 0 : (now - start) / byte_time_;
+    const std::size_t due = std::min<std::size_t>(bytes.size(), static_cast<std::size_t>(due_count));
+    if (due > sent) {
+      const ssize_t n = ::write(master_, bytes.data() + sent, due - sent);
+      if (n > 0)
+        sent += static_cast<std::size_t>(n);
+      else if (n < 0 && errno != EAGAIN && errno != EINTR)
+        return;
+      continue;
+    }
+    const auto next = std::min(start + byte_time_ * static_cast<long>(bytes.size()),
+                               std::max(now, start + byte_time_ * static_cast<long>(sent + 1)) + slice / 2);
+    std::this_thread::sleep_until(next);
+  }
+}
+
+void PtyBus::serve() {
+  (void)::prctl(PR_SET_TIMERSLACK, 1);  // wake within microseconds, not the default 50 us
+  std::vector<Reply> replies;
+  std::uint8_t buffer[512];
+  auto line_free = Clock::now();  // when the last byte on the wire has passed
+  while (!stop_) {
+    pollfd p{master_, POLLIN, 0};
+    const int r = ::poll(&p, 1, 5);
+    if (r <= 0) continue;
+    const ssize_t n = ::read(master_, buffer, sizeof buffer);
+    if (n <= 0) {
+      // EIO while no one holds the slave open is impossible (we hold it); anything else
+      // is transient.
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      continue;
+    }
+    const auto arrived = Clock::now();
+    replies.clear();
+    {
+      std::lock_guard lock(mutex_);
+      catch_up();
+      emulator_.receive({buffer, static_cast<std::size_t>(n)}, replies);
+      stats_.bytes_in += static_cast<std::uint64_t>(n);
+      stats_.line_busy_s += std::chrono::duration<double>(byte_time_ * n).count();
+    }
+    // The instruction's bytes follow each other on the wire from when the first came.
+    line_free = std::max(line_free, arrived) + byte_time_ * n;
+    for (const Reply& reply : replies) {
+      const auto start = line_free + std::chrono::nanoseconds(static_cast<std::int64_t>(reply.delay_s * 1e9));
+      send_paced(reply.bytes, start);
+      line_free = start + byte_time_ * static_cast<long>(reply.bytes.size());
+      std::lock_guard lock(mutex_);
+      stats_.bytes_out += reply.bytes.size();
+      stats_.line_busy_s += std::chrono::duration<double>(byte_time_ * reply.bytes.size()).count();
+    }
+  }
+}
+
+}  // namespace cocarry::hw::dxl::emu
