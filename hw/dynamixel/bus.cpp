@@ -3,6 +3,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 namespace cocarry::hw::dxl {
 
@@ -89,6 +90,15 @@ void DynamixelBus::collect(std::span<Slot> slots) {
     // Everything the answers take has arrived and no more packets are in it: the rest
     // were corrupt (a repeat is quicker than waiting out the timeout).
     if (pending == 0 || arrived >= expected_bytes) break;
+    // Part of the answers is in: the rest cannot come before its wire time, so a long rest
+    // is slept through rather than woken for every few bytes.
+    if (arrived > 0) {
+      const double rest_s = 10.0 * static_cast<double>(expected_bytes - arrived) / params_.baud;
+      if (rest_s >= params_.sleep_for_rest_s)
+        std::this_thread::sleep_until(
+            std::min(deadline, std::chrono::steady_clock::now() +
+                                   std::chrono::nanoseconds(static_cast<std::int64_t>(rest_s * 1e9))));
+    }
     const long n = link_.read_some(read_buffer_, deadline);
     if (n < 0) {
       ++stats_.io_errors;
@@ -97,6 +107,7 @@ void DynamixelBus::collect(std::span<Slot> slots) {
       return;
     }
     if (n == 0) break;
+    ++stats_.link_reads;
     arrived += static_cast<std::size_t>(n);
     stats_.bytes_read += static_cast<std::uint64_t>(n);
     decoder_.push({read_buffer_.data(), static_cast<std::size_t>(n)});

@@ -26,6 +26,10 @@ struct BusParams {
   // reports an error and the loop stops safely.
   double timeout_s = 0.008;
   int retries = 1;  // further attempts after a failed one
+  // Once part of the answers is in and the rest takes at least this long on the wire,
+  // sleep through it before reading again [s]: fewer wake-ups (CPU) for the sleep's
+  // overshoot (the kernel's 50 us timer slack), which a long rest hides; 1 = never.
+  double sleep_for_rest_s = 200e-6;
   // 2: every instruction to one id is answered (factory default); 1: only READ and PING.
   int status_return_level = 2;
 };
@@ -56,6 +60,7 @@ struct BusStats {
   std::uint64_t servo_errors = 0;  // status packets with an error byte set
   std::uint64_t io_errors = 0;
   std::uint64_t bytes_written = 0, bytes_read = 0;
+  std::uint64_t link_reads = 0;  // read_some() calls that returned bytes (wake-ups)
   // Time the bytes take on the wire at the bus's baud rate (10 bits a byte) [s].
   double wire_time_s(unsigned baud) const {
     return 10.0 * static_cast<double>(bytes_written + bytes_read) / baud;

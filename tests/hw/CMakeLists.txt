@@ -4,3 +4,4 @@ cocarry_test(test_hw_dxl_protocol test_dxl_protocol.cpp LIBS cocarry_hw_dynamixe
 cocarry_test(test_hw_dxl_control_table test_dxl_control_table.cpp LIBS cocarry_hw_dynamixel LABELS hw)
 cocarry_test(test_hw_dxl_emulator test_dxl_emulator.cpp LIBS cocarry_hw_dxl_emulator LABELS hw)
 cocarry_test(test_hw_dxl_pty test_dxl_pty.cpp LIBS cocarry_hw_dxl_emulator LABELS hw)
+cocarry_bench(bench_hw bench_hw.cpp LIBS cocarry_hw_dxl_emulator)
