@@ -31,7 +31,7 @@ auto span_of(const ModelSpec& m, const std::array<Reg, N>& regs) {
   return std::pair{lo, static_cast<std::uint16_t>(hi - lo)};
 }
 
-constexpr std::array<Reg, 3> kWriteRegs = {Reg::goal_position, Reg::moving_speed, Reg::torque_limit};
+constexpr std::array<Reg, 2> kWriteRegs = {Reg::goal_position, Reg::torque_limit};
 constexpr std::array<Reg, 3> kReadRegs = {Reg::present_position, Reg::present_speed, Reg::present_load};
 
 }  // namespace
@@ -67,11 +67,27 @@ DynamixelArm::DynamixelArm(DynamixelBus& bus, DynamixelArmParams params, std::fu
   read_method_ = bus.protocol() == Protocol::v2 ? ReadMethod::sync_read
                  : bulk                         ? ReadMethod::bulk_read
                                                 : ReadMethod::one_by_one;
-  const auto [wa, ws] = span_of(layout_, kWriteRegs);
+  // One span over both registers, or one each: a second sync write costs its header and
+  // an id per servo; the gap between them costs its bytes per servo.
+  const RegisterSpec& goal = layout_.at(Reg::goal_position);
+  const RegisterSpec& limit = layout_.at(Reg::torque_limit);
+  const RegisterSpec& lo = goal.address < limit.address ? goal : limit;
+  const RegisterSpec& hi = goal.address < limit.address ? limit : goal;
+  const std::size_t gap = hi.address - (lo.address + lo.size);
+  const std::size_t header = bus.protocol() == Protocol::v1 ? 8 : 14;
+  if (gap * kArmDof > header + kArmDof) {
+    write_spans_ = {Span{lo.address, lo.size}, Span{hi.address, hi.size}};
+    write_span_count_ = 2;
+  } else {
+    write_spans_[0] = {lo.address, static_cast<std::uint16_t>(hi.address + hi.size - lo.address)};
+    write_span_count_ = 1;
+  }
   const auto [ra, rs] = span_of(layout_, kReadRegs);
-  write_span_ = {wa, ws};
   read_span_ = {ra, rs};
-  if (ws > kMaxSpan || rs > kMaxSpan) throw std::invalid_argument(params_.name + ": register span too long");
+  for (std::size_t k = 0; k < write_span_count_; ++k)
+    if (write_spans_[k].size > kMaxSpan)
+      throw std::invalid_argument(params_.name + ": register span too long");
+  if (rs > kMaxSpan) throw std::invalid_argument(params_.name + ": register span too long");
   for (std::size_t i = 0; i < kArmDof; ++i)
     bulk_items_[i] = {ids_[i], static_cast<std::uint8_t>(ra), static_cast<std::uint8_t>(rs)};
   if (!(params_.moving_speed_rad_s >= 0) || params_.return_delay_us < 0 || params_.return_delay_us > 508)
@@ -86,6 +102,7 @@ void DynamixelArm::fail(std::size_t joint, const char* what, const char* detail)
 void DynamixelArm::field(std::span<std::uint8_t> bytes, const Span& span, Reg reg,
                          std::uint32_t value) const {
   const RegisterSpec& r = layout_.at(reg);
+  if (r.address < span.address || r.address + r.size > span.address + span.size) return;
   put_le(bytes.data() + (r.address - span.address), value, r.size);
 }
 
@@ -144,9 +161,15 @@ bool DynamixelArm::start_servo(std::size_t i) {
     return fail(i, "angle limit unreadable"), false;
   max_ticks_[i] = decode_signed(get_le(buf.data(), ccw.size), SignEncoding::twos_complement, ccw.size);
   if (max_ticks_[i] <= min_ticks_[i]) return fail(i, "angle limits leave no range (wheel mode?)"), false;
+  if (!ensure(Reg::moving_speed,
+              static_cast<std::uint32_t>(std::abs(s.speed_units(params_.moving_speed_rad_s)))))
+    return false;
   // The registers between those the cycle writes keep the servo's values.
-  const std::span<std::uint8_t> mine(write_bytes_.data() + i * write_span_.size, write_span_.size);
-  if (!bus_.read(id, write_span_.address, mine).ok()) return fail(i, "goal registers unreadable"), false;
+  for (std::size_t k = 0; k < write_span_count_; ++k) {
+    const Span& span = write_spans_[k];
+    const std::span<std::uint8_t> mine(write_bytes_[k].data() + i * span.size, span.size);
+    if (!bus_.read(id, span.address, mine).ok()) return fail(i, "goal registers unreadable"), false;
+  }
   if (!bus_.write(id, m.at(Reg::torque_enable).address, std::array<std::uint8_t, 1>{1}).ok())
     return fail(i, "torque on refused"), false;
   return true;
@@ -264,25 +287,27 @@ DeviceStatus DynamixelArm::write(const ArmServoCommand& command) {
       ++counters_.write_errors;
       return DeviceStatus::error;
     }
-  const std::size_t n = write_span_.size;
-  for (std::size_t i = 0; i < kArmDof; ++i) {
-    const JointServo& s = servos_[i];
-    const std::span<std::uint8_t> mine(write_bytes_.data() + i * n, n);
-    const std::int32_t ticks =
-        std::clamp(s.position_ticks(command.goal_rad[i]), min_ticks_[i], max_ticks_[i]);
-    const int gsize = s.model().at(Reg::goal_position).size, msize = s.model().at(Reg::moving_speed).size;
-    field(mine, write_span_, Reg::goal_position, encode_signed(ticks, SignEncoding::twos_complement, gsize));
-    const std::int32_t speed = std::abs(s.speed_units(params_.moving_speed_rad_s));
-    field(mine, write_span_, Reg::moving_speed, encode_signed(speed, SignEncoding::twos_complement, msize));
-    field(mine, write_span_, Reg::torque_limit, s.torque_limit_units(command.torque_limit_nm[i]));
+  for (std::size_t k = 0; k < write_span_count_; ++k) {
+    const Span& span = write_spans_[k];
+    for (std::size_t i = 0; i < kArmDof; ++i) {
+      const JointServo& s = servos_[i];
+      const std::span<std::uint8_t> mine(write_bytes_[k].data() + i * span.size, span.size);
+      const std::int32_t ticks =
+          std::clamp(s.position_ticks(command.goal_rad[i]), min_ticks_[i], max_ticks_[i]);
+      const int gsize = s.model().at(Reg::goal_position).size;
+      field(mine, span, Reg::goal_position, encode_signed(ticks, SignEncoding::twos_complement, gsize));
+      field(mine, span, Reg::torque_limit, s.torque_limit_units(command.torque_limit_nm[i]));
+    }
+    const TxStatus st = bus_.sync_write(span.address, span.size, ids_,
+                                        {write_bytes_[k].data(), std::size_t{kArmDof} * span.size});
+    if (!st.ok()) {
+      std::snprintf(error_.data(), error_.size(), "%s: sync write failed: %s", params_.name.c_str(),
+                    to_string(st.result));
+      ++counters_.write_errors;
+      return DeviceStatus::error;
+    }
   }
-  const TxStatus st =
-      bus_.sync_write(write_span_.address, write_span_.size, ids_, {write_bytes_.data(), kArmDof * n});
-  if (st.ok()) return DeviceStatus::ok;
-  std::snprintf(error_.data(), error_.size(), "%s: sync write failed: %s", params_.name.c_str(),
-                to_string(st.result));
-  ++counters_.write_errors;
-  return DeviceStatus::error;
+  return DeviceStatus::ok;
 }
 
 }  // namespace cocarry::hw::dxl

@@ -1,7 +1,7 @@
 #pragma once
 // An arm's seven Dynamixel servos behind core's ArmServos: per cycle one SYNC_WRITE of goal
-// position, moving speed and torque limit, and one read of present position, speed and
-// load (2.0: SYNC_READ; 1.0: BULK_READ where every servo has it (MX), else one READ per
+// position and torque limit (two on 2.0, where the registers lie 12 bytes apart), and one read of present
+// position, speed and load (2.0: SYNC_READ; 1.0: BULK_READ where every servo has it (MX), else one READ per
 // servo, since the RX and EX know no multi-servo read). A servo reporting a hardware fault
 // (overload, overheating, input voltage; 2.0's alert) or silent after the bus's retry makes
 // read() return DeviceStatus::error, with last_error() naming the joint. Nothing
@@ -22,7 +22,8 @@ namespace cocarry::hw::dxl {
 struct DynamixelArmParams {
   std::string name = "arm";                      // names the device in errors ("left_arm")
   std::array<JointServoConfig, kArmDof> joints;  // shoulder to wrist
-  // Joint speed cap written with every goal [rad/s]; 0: as fast as each servo can.
+  // Joint speed cap start() writes (Moving Speed; 2.0 Profile Velocity) [rad/s]; 0: as
+  // fast as each servo can.
   double moving_speed_rad_s = 0;
   // start() sets what the cycle relies on where it differs (EEPROM, so written only
   // then): Return Delay Time [us] (the factory's 500 us per answer would cost 3.5 ms a
@@ -72,6 +73,7 @@ class DynamixelArm final : public ArmServos {
   void fail(std::size_t joint, const char* what, const char* detail = "");
   // Hardware error text of a 2.0 servo whose status had the alert bit (one extra READ).
   void describe_alert(std::size_t joint, char* out, std::size_t size);
+  // Sets reg's bytes in a span's copy, if the span holds reg.
   void field(std::span<std::uint8_t> bytes, const Span& span, Reg reg, std::uint32_t value) const;
   std::uint32_t field(std::span<const std::uint8_t> bytes, const Span& span, Reg reg) const;
 
@@ -81,11 +83,16 @@ class DynamixelArm final : public ArmServos {
   std::array<JointServo, kArmDof> servos_;
   const ModelSpec& layout_;  // the first servo's model: every servo shares its addresses
   ReadMethod read_method_ = ReadMethod::one_by_one;
-  Span write_span_, read_span_;
+  // The cycle's writes: one span, or two where the gap between the registers costs more
+  // bytes than a second sync write's header.
+  std::array<Span, 2> write_spans_{};
+  std::size_t write_span_count_ = 0;
+  Span read_span_;
   std::array<std::uint8_t, kArmDof> ids_{};
   std::array<std::int32_t, kArmDof> min_ticks_{}, max_ticks_{};
   static constexpr std::size_t kMaxSpan = 24;
-  std::array<std::uint8_t, kArmDof * kMaxSpan> write_bytes_{}, read_bytes_{};
+  std::array<std::array<std::uint8_t, kArmDof * kMaxSpan>, 2> write_bytes_{};
+  std::array<std::uint8_t, kArmDof * kMaxSpan> read_bytes_{};
   std::array<BulkReadItem, kArmDof> bulk_items_{};
   std::array<TxStatus, kArmDof> statuses_{};
   std::array<char, 192> error_{};

@@ -216,8 +216,21 @@ TEST(DxlArm, StartNamesAMissingServoAndAWrongModel) {
 }
 
 TEST(DxlArm, GoalsAndTorqueLimitsArriveInTheRegistersAndTheArmGetsThere) {
-  ArmRig r(testing::example_arm("left", 1));
+  DynamixelArmParams params = testing::example_arm("left", 1);
+  params.moving_speed_rad_s = 3.0;
+  ArmRig r(params);
   ASSERT_TRUE(r.arm->start()) << r.arm->last_error();
+  const auto speed_units = static_cast<std::uint32_t>(std::lround(3.0 / (0.111 * 2 * M_PI / 60)));  // 258
+  EXPECT_EQ(r.rig.servo(7, [](EmulatedServo& s) { return s.reg(Reg::moving_speed); }), speed_units)
+      << "the speed cap, written once at start";
+  {
+    const std::uint64_t instructions = r.rig.bus.stats().instructions;
+    ASSERT_EQ(r.arm->write(ArmServoCommand{}), DeviceStatus::ok);
+    EXPECT_EQ(r.rig.bus.stats().instructions, instructions + 1)
+        << "1.0: goal to torque limit in one sync write";
+    EXPECT_EQ(r.rig.servo(7, [](EmulatedServo& s) { return s.reg(Reg::moving_speed); }), speed_units)
+        << "and the speed between them kept";
+  }
   ArmServoCommand cmd;
   cmd.goal_rad = {-1.2, 1.0, 0.3, -1.0, 0.5, -0.4, 0.2};
   cmd.torque_limit_nm = {10.9, 10.9, 5.45, 21.8, 2.65, 5.3, 0.0};
@@ -339,6 +352,10 @@ TEST(DxlArm, XSeriesArmUsesSyncReadAndCurrentBasedPositionMode) {
     std::this_thread::sleep_for(std::chrono::milliseconds(8));
   }
   for (int j = 0; j < kArmDof; ++j) EXPECT_NEAR(state.position_rad[j], cmd.goal_rad[j], 0.01) << j;
+  // Goal Current (102) and Goal Position (116) are 12 bytes apart: two sync writes.
+  const std::uint64_t instructions = r.rig.bus.stats().instructions;
+  ASSERT_EQ(r.arm->write(cmd), DeviceStatus::ok);
+  EXPECT_EQ(r.rig.bus.stats().instructions, instructions + 2);
   EXPECT_NEAR(r.rig.servo(1, [](EmulatedServo& s) { return double(s.reg(Reg::torque_limit)); }), 818, 1)
       << "half the stall current";
   r.rig.servo(5, [](EmulatedServo& s) { s.faults().error_bits = hwerr::kOverload; });
