@@ -40,6 +40,14 @@ DynamixelBus::DynamixelBus(ByteLink& link, const BusParams& params)
     throw std::invalid_argument("bus.status_return_level: must be 0, 1 or 2");
 }
 
+void DynamixelBus::start_transaction() {
+  // Bytes can only be left over from a transaction that did not end cleanly (a late or
+  // garbled answer): flushing after a clean one would cost a system call for nothing.
+  if (line_dirty_ || decoder_.buffered() > 0) link_.drop_input();
+  line_dirty_ = false;
+  decoder_.reset();
+}
+
 bool DynamixelBus::send(const Packet& packet) {
   ++stats_.instructions;
   stats_.bytes_written += packet.size;
@@ -61,6 +69,7 @@ void DynamixelBus::collect(std::span<Slot> slots) {
     expected_bytes += status_packet_bytes(s.out.size());
   }
   const DecoderStats before = decoder_.stats();
+  const std::uint64_t stray_before = stats_.stray;
   const auto wire = std::chrono::nanoseconds(static_cast<std::int64_t>(10e9 * expected_bytes / params_.baud));
   const SteadyTime deadline = std::chrono::steady_clock::now() + timeout_ + wire;
   std::size_t arrived = 0;
@@ -104,6 +113,7 @@ void DynamixelBus::collect(std::span<Slot> slots) {
       ++stats_.io_errors;
       for (Slot& s : slots)
         if (s.pending) s.status = {TxResult::io_error, 0}, s.pending = false;
+      line_dirty_ = true;
       return;
     }
     if (n == 0) break;
@@ -123,7 +133,9 @@ void DynamixelBus::collect(std::span<Slot> slots) {
   for (Slot& s : slots) {
     if (s.status.result == TxResult::timeout) ++stats_.timeouts;
     if (s.status.result == TxResult::corrupt) ++stats_.corrupt;
+    if (s.status.result != TxResult::ok && s.status.result != TxResult::servo_error) line_dirty_ = true;
   }
+  if (garbled || stats_.stray != stray_before) line_dirty_ = true;
 }
 
 namespace {
@@ -143,8 +155,7 @@ TxStatus DynamixelBus::transact(std::uint8_t id, std::uint8_t instruction,
   TxStatus status;
   for (int attempt = 0; attempt <= retries; ++attempt) {
     if (attempt > 0) ++stats_.retries;
-    link_.drop_input();
-    decoder_.reset();
+    start_transaction();
     if (!send(packet_)) return {TxResult::io_error, 0};
     if (!answer) return {TxResult::ok, 0};
     Slot slot{id, out, {}, true};
@@ -248,8 +259,7 @@ int DynamixelBus::read_many(std::uint8_t instruction, std::span<const std::uint8
                             std::span<TxStatus> statuses) {
   if (!encode_instruction(params_.protocol, kBroadcastId, instruction, params, packet_))
     return fail_all(statuses, TxResult::bad_request);
-  link_.drop_input();
-  decoder_.reset();
+  start_transaction();
   if (!send(packet_)) return fail_all(statuses, TxResult::io_error);
   const std::span<Slot> slots(slots_.data(), statuses.size());
   collect(slots);

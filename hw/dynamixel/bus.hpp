@@ -112,6 +112,7 @@ class DynamixelBus {
                     std::span<std::uint8_t> out, bool answer, int retries);
   TxStatus read(std::uint8_t id, std::uint16_t address, std::span<std::uint8_t> out, int retries);
   bool send(const Packet& packet);
+  void start_transaction();
   // One status packet expected: from `id`, with out.size() parameters, into out.
   struct Slot {
     std::uint8_t id = 0;
@@ -141,6 +142,7 @@ class DynamixelBus {
   std::array<Slot, kMaxReadSlots> slots_{};
   std::array<std::uint16_t, kMaxReadSlots> slot_addresses_{};
   BusStats stats_;
+  bool line_dirty_ = true;  // unknown bytes may wait in the link (at first, or after a failure)
 };
 
 }  // namespace cocarry::hw::dxl
