@@ -175,18 +175,21 @@ int main(int argc, char** argv) {
   };
   std::printf("bench_hw: both arms, 14 servos on one bus at 1 Mbps, %d cycles (write both, read both)\n",
               cycles);
-  std::printf("%-30s %8s %9s %10s %10s %9s %7s %12s %7s %7s\n", "servos / read", "bytes", "wire us", "pty us",
-              "pty p99 us", "cpu us", "wakes", "loopback us", "retries", "errors");
+  std::printf("%-30s %8s %9s %10s %10s %9s %7s %12s %7s %7s %9s %8s\n", "servos / read", "bytes", "wire us",
+              "pty us", "pty p99 us", "cpu us", "wakes", "loopback us", "retries", "errors", "wire/5ms",
+              "pty/5ms");
   for (const Family& f : families) {
     const Result r = measure(f, cycles);
-    std::printf("%-30s %8.0f %9.0f %10.0f %10.0f %9.1f %7.1f %12.1f %7llu %7llu\n", f.label, r.bytes,
-                r.wire_us, r.wall_us, r.wall_p99_us, r.cpu_us, r.wakes, r.loop_cpu_us,
-                static_cast<unsigned long long>(r.retries), static_cast<unsigned long long>(r.errors));
+    std::printf("%-30s %8.0f %9.0f %10.0f %10.0f %9.1f %7.1f %12.1f %7llu %7llu %9.2f %8.2f\n", f.label,
+                r.bytes, r.wire_us, r.wall_us, r.wall_p99_us, r.cpu_us, r.wakes, r.loop_cpu_us,
+                static_cast<unsigned long long>(r.retries), static_cast<unsigned long long>(r.errors),
+                r.wire_us / 5000.0, r.wall_us / 5000.0);
   }
   std::printf(
       "wire us: the bytes' time at 1 Mbps (return delay 0); pty us: the cycle's wall time through the pty "
       "emulator (pacing, scheduling); cpu us: the driver thread's CPU per cycle (user + system); wakes: "
-      "reads that returned bytes per cycle; loopback us: driver + emulator CPU per cycle in one thread, "
+      "reads that returned bytes per cycle; x/5ms: against issue 21's goal of both arms in 5 ms; loopback "
+      "us: driver + emulator CPU per cycle in one thread, "
       "nothing waiting\n");
   return 0;
 }
