@@ -15,6 +15,7 @@
 #include "hw/dynamixel/bus.hpp"
 #include "hw/dynamixel/byte_link.hpp"
 #include "hw/dynamixel/emulator/bus_emulator.hpp"
+#include "hw/dynamixel/emulator/device_backed_arm.hpp"
 #include "hw/dynamixel/emulator/pty_bus.hpp"
 #include "tests/hw/dxl_test_arm.hpp"
 
@@ -25,9 +26,14 @@ using emu::BusEmulator;
 using emu::EmulatedServo;
 using emu::PtyBus;
 
+// The tests' bus waits longer than a robot's (8 ms): the emulator's thread runs at the
+// test's priority on a shared machine, where a niced thread can wait tens of
+// milliseconds for a core; a real servo's answer does not wait for a scheduler.
+constexpr BusParams kTestBus{.timeout_s = 0.1};
+
 // An emulated bus on a pty with the driver's bus on top.
 struct Rig {
-  Rig(Protocol protocol, unsigned baud = 1'000'000, BusParams bus_params = {})
+  Rig(Protocol protocol, unsigned baud = 1'000'000, BusParams bus_params = kTestBus)
       : emulator(protocol),
         pty(emulator, {.baud = baud}),
         port({.device = pty.device(), .baud = baud}),
@@ -100,7 +106,7 @@ TEST(DxlPty, AnswerTimeFollowsTheBaudRateAndTheReturnDelay) {
   ASSERT_TRUE(rig.bus.read(1, 0, out).ok());
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_GT(took, 34 * 10.0 / 57600 * 0.95);
-  EXPECT_LT(took, 0.05);
+  EXPECT_LT(took, 0.1);
   // The return delay (254 x 2 us) adds to it.
   rig.servo(1, [](EmulatedServo& s) { s.set_reg(Reg::return_delay_time, 254); });
   const auto t1 = std::chrono::steady_clock::now();
@@ -292,8 +298,9 @@ TEST(DxlArm, ASilentServoMidRunMakesReadReturnErrorNamingIt) {
   EXPECT_NE(error.find("id 14"), std::string::npos) << error;
   EXPECT_NE(error.find("no status packet"), std::string::npos) << error;
   EXPECT_EQ(r.arm->counters().timeouts[3], 1u);
-  // Two timeouts, then the other servos' reads; the margin is for a loaded machine.
-  EXPECT_LT(took, 0.1);
+  // The first try and the retry each wait the timeout out, then the other servos' reads.
+  EXPECT_GT(took, 2 * kTestBus.timeout_s);
+  EXPECT_LT(took, 2 * kTestBus.timeout_s + 0.3);
 }
 
 TEST(DxlArm, AHardwareErrorBitMakesReadReturnErrorButACommandErrorDoesNot) {
@@ -387,6 +394,59 @@ TEST(DxlArm, RefusesServosOfMixedLayoutsOrRepeatedIds) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("l_shoulder_pitch"), std::string::npos) << e.what();
   }
+}
+
+// A device that remembers the last command and reports a set state.
+class RecordingArm final : public ArmServos {
+ public:
+  DeviceStatus read(ArmJointState& s) override {
+    ++reads;
+    s = state;
+    return DeviceStatus::ok;
+  }
+  DeviceStatus write(const ArmServoCommand& c) override {
+    ++writes;
+    command = c;
+    return DeviceStatus::ok;
+  }
+  ArmJointState state;
+  ArmServoCommand command;
+  int reads = 0, writes = 0;
+};
+
+TEST(DxlDeviceBackedArm, TheDriversCommandsReachTheDeviceAndItsStateComesBackQuantised) {
+  const DynamixelArmParams params = testing::example_arm("left", 1);
+  RecordingArm device;
+  device.state.position_rad = {-0.7, 0.9, 0.1, -1.0, 0.3, -0.2, 0.05};
+  device.state.velocity_rad_s = {0.1, -0.2, 0, 0, 0.5, 0, 0};
+  device.state.effort_nm = {8.0, -4.0, 1.0, 0, 2.0, -1.0, 0.5};
+  Rig rig(Protocol::v1);
+  std::optional<emu::DeviceBackedArm> backed;
+  rig.pty.with_emulator([&](BusEmulator& e) { backed.emplace(e, device, params); });
+  DynamixelArm arm(rig.bus, params);
+  ASSERT_TRUE(arm.start()) << arm.last_error();
+  // Torque on: the servos hold where the device is (their goal was set to it).
+  const ArmServoCommand held = rig.pty.with_emulator([&](BusEmulator&) { return device.command; });
+  for (int j = 0; j < kArmDof; ++j)
+    EXPECT_NEAR(held.goal_rad[j], device.state.position_rad[j], arm.servo(j).model().rad_per_tick) << j;
+  ArmServoCommand cmd;
+  cmd.goal_rad = {-0.5, 0.5, 0.2, -0.8, 0.1, 0.1, 0.1};
+  cmd.torque_limit_nm = {10.0, 5.0, 2.0, 20.0, 1.0, 0.5, 0.0};
+  ASSERT_EQ(arm.write(cmd), DeviceStatus::ok);
+  ASSERT_TRUE(rig.pty.wait_taken(rig.bus.stats().bytes_written, std::chrono::seconds(2)));
+  const ArmServoCommand got = rig.pty.with_emulator([&](BusEmulator&) { return device.command; });
+  for (int j = 0; j < kArmDof; ++j) {
+    EXPECT_NEAR(got.goal_rad[j], cmd.goal_rad[j], arm.servo(j).model().rad_per_tick) << j;
+    EXPECT_NEAR(got.torque_limit_nm[j], cmd.torque_limit_nm[j], arm.servo(j).max_effort() / 1000) << j;
+  }
+  ArmJointState state;
+  ASSERT_EQ(arm.read(state), DeviceStatus::ok) << arm.last_error();
+  for (int j = 0; j < kArmDof; ++j) {
+    EXPECT_NEAR(state.position_rad[j], device.state.position_rad[j], arm.servo(j).model().rad_per_tick) << j;
+    EXPECT_NEAR(state.velocity_rad_s[j], device.state.velocity_rad_s[j], 0.007) << j;
+    EXPECT_NEAR(state.effort_nm[j], device.state.effort_nm[j], arm.servo(j).max_effort() / 1000) << j;
+  }
+  EXPECT_EQ(backed->device_errors(), 0u);
 }
 
 }  // namespace

@@ -33,6 +33,7 @@ std::uint8_t EmulatedServo::status_error() const {
 }
 
 void EmulatedServo::advance(double dt_s) {
+  if (external_) return;
   const ModelSpec& m = model_;
   const bool v2 = m.protocol == Protocol::v2;
   // Alarm shutdown: 1.0 sets the torque limit to 0, 2.0 turns the torque off.
@@ -78,6 +79,8 @@ void EmulatedServo::advance(double dt_s) {
 
 void EmulatedServo::refresh_present() {
   const ModelSpec& m = model_;
+  if (const RegisterSpec* hw = m.find(Reg::hardware_error_status)) put(*hw, faults_.error_bits);
+  if (external_) return;
   const RegisterSpec& pos = m.at(Reg::present_position);
   const auto ticks =
       static_cast<std::int32_t>(std::lround(m.position_center_ticks + angle_rad_ / m.rad_per_tick));
@@ -91,7 +94,6 @@ void EmulatedServo::refresh_present() {
   put(load, encode_signed(static_cast<std::int32_t>(std::lround(fraction / m.torque_fraction_per_unit)),
                           m.load_encoding, load.size));
   put(m.at(Reg::moving), std::abs(velocity_rad_s_) > 0.01 ? 1 : 0);
-  if (const RegisterSpec* hw = m.find(Reg::hardware_error_status)) put(*hw, faults_.error_bits);
 }
 
 std::uint8_t EmulatedServo::read(std::uint16_t address, std::span<std::uint8_t> out) {
@@ -157,7 +159,9 @@ void BusEmulator::receive(std::span<const std::uint8_t> bytes, std::vector<Reply
   decoder_.push(bytes);
   while (decoder_.next(packet_)) {
     ++stats_.instructions;
+    for (InstructionObserver* o : observers_) o->before(packet_);
     handle(packet_, replies);
+    for (InstructionObserver* o : observers_) o->after(packet_);
   }
   stats_.bad_packets = decoder_.stats().bad_checksum + decoder_.stats().bad_length;
 }

@@ -66,6 +66,10 @@ class EmulatedServo {
   void set_external_torque(double nm) { external_torque_nm_ = nm; }
   double motor_torque_nm() const { return motor_torque_nm_; }
   std::uint32_t return_delay_us() const;
+  // External: something else (DeviceBackedArm) is the servo's mechanics; it sets the
+  // present registers, and advance() leaves them alone.
+  void set_external(bool external) { external_ = external; }
+  bool external() const { return external_; }
 
  private:
   void refresh_present();  // present position, speed, load registers from the model
@@ -78,6 +82,16 @@ class EmulatedServo {
   ServoFaults faults_;
   std::vector<std::uint8_t> table_;
   double angle_rad_ = 0, velocity_rad_s_ = 0, external_torque_nm_ = 0, motor_torque_nm_ = 0;
+  bool external_ = false;
+};
+
+// Told of each instruction packet the bus takes, before its answers are made and after
+// its writes are applied.
+class InstructionObserver {
+ public:
+  virtual ~InstructionObserver() = default;
+  virtual void before(const DecodedPacket& /*instruction*/) {}
+  virtual void after(const DecodedPacket& /*instruction*/) {}
 };
 
 // One status packet the bus emulator sends, after `delay_s` of silence on the line.
@@ -110,6 +124,8 @@ class BusEmulator {
   // the order the servos send them.
   void receive(std::span<const std::uint8_t> bytes, std::vector<Reply>& replies);
   const BusEmulatorStats& stats() const { return stats_; }
+  // The observer must outlive the bus or be removed.
+  void add_observer(InstructionObserver* observer) { observers_.push_back(observer); }
 
  private:
   void handle(const DecodedPacket& packet, std::vector<Reply>& replies);
@@ -126,6 +142,7 @@ class BusEmulator {
   PacketDecoder decoder_;
   DecodedPacket packet_;
   BusEmulatorStats stats_;
+  std::vector<InstructionObserver*> observers_;
 };
 
 }  // namespace cocarry::hw::dxl::emu

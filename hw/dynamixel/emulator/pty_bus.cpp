@@ -61,6 +61,11 @@ void PtyBus::inject(std::span<const std::uint8_t> bytes) {
   }
 }
 
+bool PtyBus::wait_taken(std::uint64_t bytes_in, std::chrono::nanoseconds timeout) {
+  std::unique_lock lock(mutex_);
+  return taken_.wait_for(lock, timeout, [&] { return stats_.bytes_in >= bytes_in; });
+}
+
 void PtyBus::catch_up() {
   const auto now = Clock::now();
   const double dt = std::chrono::duration<double>(now - modelled_until_).count();
@@ -115,6 +120,7 @@ void PtyBus::serve() {
       stats_.bytes_in += static_cast<std::uint64_t>(n);
       stats_.line_busy_s += std::chrono::duration<double>(byte_time_ * n).count();
     }
+    taken_.notify_all();
     // The instruction's bytes follow each other on the wire from when the first came.
     line_free = std::max(line_free, arrived) + byte_time_ * n;
     for (const Reply& reply : replies) {

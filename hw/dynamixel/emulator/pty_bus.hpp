@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <mutex>
 #include <span>
@@ -48,6 +49,10 @@ class PtyBus {
     return f(emulator_);
   }
   PtyBusStats stats() const;
+  // Waits until the emulator has taken `bytes_in` bytes in all (a driver's BusStats::
+  // bytes_written): an instruction that has no answer (SYNC_WRITE) has then been applied.
+  // False if that did not happen within `timeout`.
+  bool wait_taken(std::uint64_t bytes_in, std::chrono::nanoseconds timeout);
   // Writes raw bytes to the driver at once (noise from a babbling device); returns when
   // they are all taken or the bus stops.
   void inject(std::span<const std::uint8_t> bytes);
@@ -64,6 +69,7 @@ class PtyBus {
   std::chrono::nanoseconds byte_time_;
   std::chrono::steady_clock::time_point modelled_until_;
   mutable std::mutex mutex_;
+  std::condition_variable taken_;
   PtyBusStats stats_;
   std::atomic<bool> stop_{false};
   std::thread thread_;
