@@ -143,6 +143,13 @@ struct CarryRobot::Impl {
   void estimate_table(double t_s, const CarryState& state, CarryRobotSnapshot& snap) {
     estimator.remember_pose(t_s, T_odom_base(), T_base_camera());
     if (!frame_new) return;
+    // While the hands go down onto the grasp points they cover the near end of the top,
+    // and the tracker slides along the standing table (up to 0.3 m in a second with a long,
+    // low table); the table and the base stand still meanwhile, so the estimate taken
+    // before the hands came into view holds.
+    const bool hands_over_table = (state.phase == CarryPhase::grasp || state.phase == CarryPhase::regrasp) &&
+                                  state.grasp_stage != GraspStage::realign;
+    if (hands_over_table) return;
     // Held: also while relocalizing during a carry.
     const bool held =
         holds_table(state.phase) || (state.phase == CarryPhase::relocalize && holds_table(state.interrupted));
