@@ -201,6 +201,9 @@ struct CarryRobot::Impl {
     obs.lower_complete = trunk_at(grasp_trunk_m);
     obs.cancel_requested = cancel;
     obs.device_error = device_error;
+    // 2 cm/s or 2 deg/s: the slowest guide's creep, well above odometry noise at rest.
+    obs.base_moving = std::hypot(odometry.twist.vx_m_s, odometry.twist.vy_m_s) > 0.02 ||
+                      std::abs(odometry.twist.wz_rad_s) > 0.035;
     // The approach's command is computed before the transition: its alignment is observed.
     base_aligned = false;
     approach_command = BaseTwist{};

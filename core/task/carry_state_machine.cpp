@@ -73,6 +73,8 @@ const char* to_string(CarryFailure failure) {
       return "partner_lost";
     case CarryFailure::release_failed:
       return "release_failed";
+    case CarryFailure::stalled:
+      return "stalled";
   }
   return "unknown";
 }
@@ -215,7 +217,11 @@ bool step_carry(CarryState& state, const CarryObservations& obs, const CarryPara
         fail(state, CarryFailure::lift_failed, "lift not completed", obs.t_s);
       break;
     case CarryPhase::follow:
-      if (!obs.table_lifted) enter(state, CarryPhase::lower, obs.t_s);
+      if (obs.base_moving || state.headway_s < state.phase_start_s) state.headway_s = obs.t_s;
+      if (!obs.table_lifted)
+        enter(state, CarryPhase::lower, obs.t_s);
+      else if (obs.t_s - state.headway_s > params.stall_s)
+        fail(state, CarryFailure::stalled, "stalled: the table held up without headway", obs.t_s);
       break;
     case CarryPhase::lower:
       // The human may have only held the table too low: a lift before the table has

@@ -87,6 +87,7 @@ struct CarryObservations {
   bool grippers_open = false;     // both grippers report open
   bool cancel_requested = false;  // user cancel: stop safely
   bool device_error = false;      // a device reported an error: stop safely
+  bool base_moving = false;       // odometry: the base drives or turns (a carry making headway)
 };
 
 // Why a carry ended in failed (the task's own verdict, from device data).
@@ -103,12 +104,14 @@ enum class CarryFailure : std::uint8_t {
   tracking_lost,    // the table was lost and not found again
   partner_lost,     // nobody at the far end of a held table: they let go
   release_failed,   // the grippers did not open
+  stalled,          // the table held up, but no headway for stall_s
 };
 inline constexpr CarryFailure kCarryFailures[] = {
     CarryFailure::none,          CarryFailure::canceled,        CarryFailure::device_error,
     CarryFailure::no_partner,    CarryFailure::approach_failed, CarryFailure::grasp_failed,
     CarryFailure::not_lifted,    CarryFailure::lift_failed,     CarryFailure::grip_lost,
-    CarryFailure::tracking_lost, CarryFailure::partner_lost,    CarryFailure::release_failed};
+    CarryFailure::tracking_lost, CarryFailure::partner_lost,    CarryFailure::release_failed,
+    CarryFailure::stalled};
 const char* to_string(CarryFailure failure);
 
 struct CarryParams {
@@ -126,6 +129,12 @@ struct CarryParams {
   int max_regrasps = 3;
   // A held table with nobody at its far end for this long: the partner let go and left.
   double partner_lost_s = 2.0;
+  // A carry that holds the table up without headway this long has stalled (both partners
+  // holding, neither getting on): set down safely and say so, rather than wait for a time
+  // limit. Longer than any pause a guide makes on the way (hesitations of up to 2 s, a
+  // wait for a passer-by, their own re-anchoring after 4-8 s held back), well inside the
+  // 30 s within which a stall must end (issue 15).
+  double stall_s = 20.0;
 };
 
 struct CarryState {
@@ -136,6 +145,7 @@ struct CarryState {
   int regrasps = 0;
   double lowered_since_s = -1;  // when the robot's end was set down in `lower` (-1: not yet)
   double partner_seen_s = -1;   // last time the partner was at the far end of a held table
+  double headway_s = -1;        // last time the base moved while following
   std::string failure;          // set when the task ends in failed (or is heading there)
   CarryFailure failure_cause = CarryFailure::none;
   bool canceled = false;

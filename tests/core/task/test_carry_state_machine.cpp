@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
 #include <vector>
 
@@ -175,6 +176,34 @@ TEST(CarryStateMachine, PartnerGoneFromAHeldTableIsUnrecoverable) {
     step_carry(approach, none, params);
   }
   EXPECT_EQ(approach.phase, CarryPhase::regrasp);
+}
+
+TEST(CarryStateMachine, AStalledCarryEndsSafelyWithItsCause) {
+  CarryParams params;
+  params.stall_s = 20.0;
+  auto follow_for = [&](double seconds, auto moving) {
+    CarryState state;
+    state.phase = CarryPhase::follow;
+    state.phase_start_s = 10.0;
+    CarryObservations obs;
+    obs.table_lifted = obs.partner_present = true;
+    double t = 10.0;
+    for (; t < 10.0 + seconds; t += 0.01) {
+      obs.t_s = t;
+      obs.base_moving = moving(t);
+      step_carry(state, obs, params);
+      if (state.phase != CarryPhase::follow) break;
+    }
+    return std::make_pair(state, t);
+  };
+  // Pauses of up to 15 s between stretches of walking are no stall.
+  const auto [walking, t_walking] = follow_for(100.0, [](double t) { return std::fmod(t, 17.0) < 2.0; });
+  EXPECT_EQ(walking.phase, CarryPhase::follow);
+  // Held up without headway from 30 s on: failed 20 s later.
+  const auto [stalled, t_stalled] = follow_for(100.0, [](double t) { return t < 30.0; });
+  EXPECT_EQ(stalled.phase, CarryPhase::safe_stop);
+  EXPECT_EQ(stalled.failure_cause, CarryFailure::stalled);
+  EXPECT_NEAR(t_stalled, 50.0, 0.02);
 }
 
 TEST(CarryStateMachine, GraspStagesAdvanceOnlyWhenHandsAndTrunkReachTheirTargets) {
