@@ -115,6 +115,8 @@ nlohmann::json to_json(const ExperimentSummary& s) {
           {"time_ratio", {{"trials", s.time_ratio_trials},
                           {"median", finite_or_null(s.time_ratio_median)},
                           {"p90", finite_or_null(s.time_ratio_p90)}}},
+          {"time_ratios", finite_or_null(s.time_ratios)},
+          {"peak_forces_n", s.peak_forces_n},
           {"peak_force_median_n", s.peak_force_median_n},
           {"peak_force_p95_n", s.peak_force_p95_n},
           {"collisions", s.collisions},

@@ -52,6 +52,8 @@ void summarize_population(const std::vector<TrialResult>& trials, ExperimentSumm
   for (const TrialResult& t : trials) {
     if (std::isfinite(t.time_ratio)) ratios.push_back(t.time_ratio);
     peaks.push_back(t.peak_force_n);
+    summary.time_ratios.push_back(t.time_ratio);
+    summary.peak_forces_n.push_back(t.peak_force_n);
     summary.collisions += static_cast<int>(t.collisions.size());
     summary.trials_with_collisions += t.collisions.empty() ? 0 : 1;
     if (!t.success) ++causes[t.failure_cause.empty() ? "unknown" : t.failure_cause];

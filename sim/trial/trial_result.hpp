@@ -112,6 +112,9 @@ struct ExperimentSummary {
   double peak_force_p95_n = 0;
   int trials_with_collisions = 0;
   int collisions = 0;
+  // Per trial, in the trials' order: time ratio (NaN where none) and peak force.
+  std::vector<double> time_ratios;
+  std::vector<double> peak_forces_n;
   // Failed trials per TrialResult::failure_cause, by cause name.
   std::vector<std::pair<std::string, int>> failures_by_cause;
   std::vector<std::uint64_t> seeds;

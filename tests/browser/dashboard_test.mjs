@@ -1,7 +1,8 @@
 // Browser test of the dashboard: Debian's chromium, driven by playwright-core, against the
 // real `cocarry serve` (free port, temporary --data). It loads the page, starts a fast
 // carry and watches its phases change, starts a realtime carry and watches the map,
-// camera images and surfels update live, cancels it, checks that the console stayed
+// camera images and surfels update live, cancels it, runs a small population experiment
+// and checks its histograms beside Table I, checks that the console stayed
 // clean (so the server's Content-Security-Policy admits everything the page does), then
 // restarts the server and waits for the page to reconnect by itself. Last, against a
 // server with --token-file, the page asks for the token once and keeps it for the session.
@@ -206,6 +207,35 @@ async function main() {
     // The finished task's timeline comes from its result (robot time).
     const segments = await page.$$eval("#timeline > div", (d) => d.length);
     if (segments < 1) throw new Error("no phase timeline");
+  });
+
+  await check("a population experiment shows its spread as histograms beside Table I", async () => {
+    const created = await page.evaluate(async () => {
+      const r = await fetch("/api/experiments", {
+        method: "POST", headers: { "Content-Type": "application/json" },
+        body: JSON.stringify({ parcours: "generated:easy", population: "varied", trials: 2, seed: 3 }),
+      });
+      return { status: r.status, body: await r.json() };
+    });
+    if (created.status !== 201) throw new Error(`POST /api/experiments: ${created.status} ${JSON.stringify(created.body)}`);
+    await page.fill("#t1-id", String(created.body.id));
+    await page.dispatchEvent("#t1-id", "change");
+    await page.waitForFunction(() => /2\/2 trials, succeeded|2\/2 trials, failed/.test(document.querySelector("#t1-title").textContent),
+                               null, { timeout: 300 * SECOND, polling: 500 });
+    await page.waitForSelector("#t1-body .population", { timeout: 10 * SECOND });
+    const text = await page.textContent("#t1-body .population");
+    log(`  ${text}`);
+    if (!/95 % CI/.test(text) || !/time ratio to the ideal partner median \d/.test(text))
+      throw new Error(`population summary: ${text}`);
+    await page.waitForTimeout(300);
+    const bars = await page.$$eval("#t1-body canvas.histogram", (cs) => cs.map((c) => {
+      const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+      let n = 0;
+      for (let i = 0; i < d.length; i += 4) if (d[i + 3] > 0 && (d[i] > 150 || d[i + 2] > 150)) n++;
+      return { name: c.dataset.name, count: Number(c.dataset.count), lit: n };
+    }));
+    log(`  histograms: ${JSON.stringify(bars)}`);
+    if (bars.length !== 2 || bars.some((b) => b.count < 1 || b.lit < 50)) throw new Error(`histograms: ${JSON.stringify(bars)}`);
   });
 
   await check("no console errors so far", async () => {

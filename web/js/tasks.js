@@ -404,6 +404,76 @@ function renderTable1(root, e) {
     requestAnimationFrame(() => drawBoxPlot(canvas, c));
   }
   root.appendChild(boxes);
+  if (isPopulation(e, table)) renderPopulation(root, table);
+}
+
+// A population experiment (varied partners, generated rooms, or more trials than Table I
+// has rows): how the trials spread, beside Table I's per-trial rows.
+function isPopulation(e, table) {
+  const request = e.request || {};
+  return table.population === "varied" || String(request.parcours || "").startsWith("generated") ||
+    table.trials > 10;
+}
+
+function renderPopulation(root, table) {
+  const pct = (v) => (typeof v === "number" ? (100 * v).toFixed(1) : "–");
+  const ci = table.success_rate_ci95 || [];
+  const causes = Object.entries(table.failures_by_cause || {});
+  const tr = table.time_ratio || {};
+  const line = document.createElement("div");
+  line.className = "muted population";
+  line.textContent = `success ${pct(table.success_rate ?? table.success_rate_of_finished)} % ` +
+    `(95 % CI ${pct(ci[0])}–${pct(ci[1])} %); time ratio to the ideal partner median ${fmt(tr.median, 2)}, ` +
+    `p90 ${fmt(tr.p90, 2)}; peak force median ${fmt(table.peak_force_median_n)} N, p95 ${fmt(table.peak_force_p95_n)} N; ` +
+    `collisions ${table.collisions ?? 0}; failures: ${causes.length ? causes.map(([c, n]) => `${c} ${n}`).join(", ") : "none"}`;
+  root.appendChild(line);
+  const figs = document.createElement("div");
+  figs.className = "boxes";
+  const histograms = [
+    ["time ratio (robot / ideal partner)", (table.time_ratios || []).filter((v) => typeof v === "number"), 0.05, "#4ea1ff"],
+    ["peak interaction force [N]", (table.peak_forces_n || []).filter((v) => typeof v === "number"), 10, "#e3b341"],
+  ];
+  for (const [name, values, bin, colour] of histograms) {
+    const fig = document.createElement("figure");
+    const canvas = document.createElement("canvas");
+    canvas.className = "histogram";
+    canvas.dataset.name = name;
+    canvas.dataset.count = String(values.length);
+    fig.appendChild(canvas);
+    const cap = document.createElement("figcaption");
+    cap.textContent = `${name}, ${values.length} trials`;
+    fig.appendChild(cap);
+    figs.appendChild(fig);
+    requestAnimationFrame(() => drawHistogram(canvas, values, bin, colour));
+  }
+  root.appendChild(figs);
+}
+
+// Counts per bin of width `bin` over the values' range.
+function drawHistogram(canvas, values, bin, colour) {
+  const dpr = window.devicePixelRatio || 1;
+  const w = canvas.clientWidth || 220, h = canvas.clientHeight || 150;
+  canvas.width = Math.round(w * dpr); canvas.height = Math.round(h * dpr);
+  const ctx = canvas.getContext("2d");
+  ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+  ctx.font = "10px system-ui, sans-serif";
+  if (!values.length) { ctx.fillStyle = "#8b96a3"; ctx.fillText("no values", 8, 20); return; }
+  const lo = Math.floor(Math.min(...values) / bin) * bin, hi = Math.max(...values);
+  const n = Math.max(1, Math.floor((hi - lo) / bin) + 1);
+  const counts = new Array(n).fill(0);
+  for (const v of values) counts[Math.min(n - 1, Math.floor((v - lo) / bin))]++;
+  const max = Math.max(...counts), left = 24, top = 8, bottom = h - 18, bw = (w - left - 4) / n;
+  ctx.fillStyle = "#8b96a3"; ctx.textAlign = "right";
+  ctx.fillText(String(max), left - 4, top + 8);
+  ctx.fillText("0", left - 4, bottom);
+  ctx.textAlign = "center";
+  for (let i = 0; i < n; i += Math.max(1, Math.ceil(n / 5)))
+    ctx.fillText((lo + i * bin).toFixed(bin < 1 ? 2 : 0), left + i * bw, h - 5);
+  ctx.fillStyle = colour;
+  counts.forEach((c, i) => {
+    const bh = (c / max) * (bottom - top);
+    ctx.fillRect(left + i * bw + 1, bottom - bh, Math.max(1, bw - 2), bh);
+  });
 }
 
 // Box (quartiles), whiskers (min-max) and the values of one column: simulated and paper.
