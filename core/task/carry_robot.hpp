@@ -63,16 +63,13 @@ struct GripMonitorParams {
   double holding_effort = 0.4;     // gripper effort above which it holds the table
 };
 
-// The carry's controller setting: the base follows the hands from a small dead range,
-// because the table's yaw is set by the human's small lateral pull at the robot's end.
-// Measured on parcours 1 (seed 1): a 1 cm / 0.02 rad dead range leaves the robot-side
-// legs 0.25 m off their goal (failure), 4 mm / 8 mrad 0.10 m, 2 mm / 4 mrad 0.07 m.
-// The brake margin lets the base keep up with the human: without it the base's speed is
-// capped at sqrt(2 a e) for a hand displacement e, and in the grasp posture the arms
-// reach only ~6 cm forward (nearly stretched), so the base made ~0.24 m/s and the human,
-// held back, slowed down (parcours 1 goal 62 s, parcours 2 134 s, mean force 35 N and
-// 23 N over seeds 1-2; with 0.1 m over seeds 1-10: 32 s and 93 s, 12 N and 9 N, 10/10
-// each). A yaw margin made the turns slower.
+// The carry's controller setting, one for every partner, room and table. The base follows
+// the hands from a small dead range, because the table's yaw is set by the human's small
+// lateral pull at the robot's end. The brake margin lets the base keep a walking partner's
+// pace: without it the base's speed is capped at sqrt(2 a e) for a hand displacement e,
+// and in the grasp posture the arms reach only a few centimetres forward. Chosen on the
+// varied population over generated rooms (margin and gain side by side, README
+// "Partners, rooms and tables the robot has not seen"); a yaw margin made turns slower.
 inline CarryControllerParams carry_control_params() {
   CarryControllerParams params;
   params.base.dead_range_m = 0.002;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <random>
 #include <stdexcept>
 
@@ -137,7 +138,9 @@ void classify_failure(const World& world, const CarryState& state, bool aborted,
   } else if (collided) {
     const CollisionEvent& c = *std::find_if(s.collisions.begin(), s.collisions.end(),
                                             [](const CollisionEvent& e) { return e.body != "human"; });
-    result.failure = "collision: " + c.body + " with " + c.other;
+    char at[32];
+    std::snprintf(at, sizeof at, " at %.1f s", c.time_s);
+    result.failure = "the " + c.body + " touched " + c.other + at;
     result.failure_cause = "collision";
   } else if (!state.failure.empty()) {
     result.failure = state.failure;
