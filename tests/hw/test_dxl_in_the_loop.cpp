@@ -121,8 +121,12 @@ Outcome driver_carry(const sim::TrialConfig& config, double pace, double silent_
   emu::PtyBus pty(emulator, {.baud = 1'000'000});
   SerialPort port({.device = pty.device(), .baud = 1'000'000});
   // A long timeout: the emulator's thread shares a loaded machine (see test_dxl_pty.cpp);
-  // a stall shows as a missed deadline, not as a servo error.
-  DynamixelBus bus(port, {.protocol = Protocol::v1, .baud = 1'000'000, .timeout_s = 0.2});
+  // a stall shows as a missed deadline, not as a servo error. With a servo gone silent
+  // every later cycle waits out its timeout twice (the retry): 80 ms there, still ten
+  // times what an 8 ms timeout needed on a machine at load 7, keeps the safe stop's
+  // hundred-odd cycles short.
+  const double timeout_s = silent_at_s >= 0 ? 0.08 : 0.2;
+  DynamixelBus bus(port, {.protocol = Protocol::v1, .baud = 1'000'000, .timeout_s = timeout_s});
   DynamixelArm left_arm(bus, left, [&] { return rig.now_s(); });
   DynamixelArm right_arm(bus, right, [&] { return rig.now_s(); });
   EXPECT_TRUE(left_arm.start()) << left_arm.last_error();

@@ -55,6 +55,25 @@ TEST(Experiment, GeneratedRoomsAndTablesComeFromTheSeedAndTheirModelsFromTheCach
   EXPECT_EQ(c.table_model, spec.trial.table_model) << "the paper's table keeps the spec's model";
 }
 
+TEST(Experiment, CarriesAnotherTableWithAModelLearnedFromItsDescription) {
+  // Seed 3's room has a 1.17 x 0.60 x 0.70 m table (the paper's: 1.0 x 0.6 x 0.72 m): the
+  // robot learns its model, measures its grasp points from it and carries it.
+  ExperimentSpec spec = spec_for("parcours1");
+  spec.trial.seed = 3;
+  spec.population = Population::varied;
+  spec.generated = GeneratedParcoursSpec{Difficulty::paper, true};
+  spec.reference = false;
+  spec.models = std::make_shared<TableModelCache>(testing::cosero(), std::nullopt);
+  const TrialConfig config = experiment_trial(spec, 0);
+  ASSERT_NEAR(config.parcours.table.length_m, 1.17, 1e-9);
+  ASSERT_NE(config.table_model, spec.trial.table_model);
+  EXPECT_EQ(config.table_model, spec.models->model(config.parcours.table));
+  const TrialResult r = run_experiment_trial(spec, 0);
+  EXPECT_TRUE(r.success) << r.failure;
+  EXPECT_LT(r.hand_grasp_error_m, 0.03) << "the grasp points measured from the learned model";
+  EXPECT_TRUE(r.collisions.empty());
+}
+
 TEST(Experiment, EachTrialCarriesItsTimeRatioToTheIdealPartnerInSeedOrder) {
   ExperimentSpec spec = spec_for("parcours1");
   spec.trials = 2;
