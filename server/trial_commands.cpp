@@ -246,7 +246,8 @@ int run_experiment_command(const ExperimentOptions& options) {
     std::fprintf(stderr, "cocarry: experiment: %s\n", e.what());
     return 1;
   }
-  const std::string name = spec.generated ? "generated:" + options.generated_difficulty : spec.trial.parcours.name;
+  const std::string name =
+      spec.generated ? "generated:" + options.generated_difficulty : spec.trial.parcours.name;
   const sim::ExperimentSummary summary = sim::summarize_experiment(name, results);
   if (options.json) {
     nlohmann::json out = sim::to_json(summary);

@@ -12,9 +12,10 @@
 namespace cocarry {
 
 struct BaseFollowerParams {
-  // Gains and dead ranges from the simulated drag along parcours 1: the arms near their
+  // A generic follower's defaults; the carry's setting is carry_control_params()
+  // (core/task/carry_robot.hpp), compared on the varied population. The arms near their
   // grasp posture comply only a few centimetres before they are stretched, so the base
-  // must reach walking speed (0.33 m/s) within ~2 cm beyond the dead range.
+  // must reach walking speed within ~2 cm beyond the dead range.
   double gain_linear_1_s = 20.0;   // translational velocity per displacement [1/s]
   double gain_angular_1_s = 20.0;  // yaw rate per yaw displacement [1/s]
   double dead_range_m = 0.01;      // mean hand displacement accepted without motion [m]

@@ -72,7 +72,8 @@ std::optional<SurfelTrackResult> TableEstimator::register_globally(const RgbdFra
   return r;
 }
 
-bool TableEstimator::update(const RgbdFrame& frame, TableMotion motion, const std::optional<GraspAnchor>& anchor) {
+bool TableEstimator::update(const RgbdFrame& frame, TableMotion motion,
+                            const std::optional<GraspAnchor>& anchor) {
   TableEstimate& e = estimate_;
   const StampedPose& exposure = pose_at(frame.stamp_s);
   const Eigen::Isometry3d& T_base_cam = exposure.T_base_camera;
@@ -82,7 +83,8 @@ bool TableEstimator::update(const RgbdFrame& frame, TableMotion motion, const st
   Eigen::Isometry3d T_base_table_guess =
       (e.valid && held) ? e.T_base_table : T_odom_base.inverse() * e.T_odom_table;
   if (e.valid && held && anchor)
-    T_base_table_guess.translation() = anchor->hands_mid_base - T_base_table_guess.linear() * anchor->grasp_mid_table;
+    T_base_table_guess.translation() =
+        anchor->hands_mid_base - T_base_table_guess.linear() * anchor->grasp_mid_table;
   const Eigen::Isometry3d T_camera_guess = T_base_cam.inverse() * T_base_table_guess;
   // Without a current estimate the table is searched for by global registration first.
   // At the start the prior is the fallback at once. After a loss the old estimate is

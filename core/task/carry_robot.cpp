@@ -452,8 +452,9 @@ struct CarryRobot::Impl {
     const Eigen::Isometry3d T_base_torso_now = T_base_torso();
     GraspAnchor a;
     a.grasp_mid_table = 0.5 * (grasp_point_table(Side::left) + grasp_point_table(Side::right));
-    a.hands_mid_base = T_base_torso_now * (0.5 * (measured_hand(Side::left).translation() +
-                                                  measured_hand(Side::right).translation()));
+    a.hands_mid_base =
+        T_base_torso_now *
+        (0.5 * (measured_hand(Side::left).translation() + measured_hand(Side::right).translation()));
     return a;
   }
 
@@ -585,9 +586,8 @@ DeviceStatus CarryRobot::cycle(RobotDevices& devices, double t_s) {
   snap.partner_id = partner ? partner->track_id : 0;
 
   const CarryPhase phase_before = state_.phase;
-  CarryObservations obs =
-      m.observe(t_s, dt_s, phase_before, partner.has_value(), partner_present, cancel_requested_,
-                read_status == DeviceStatus::error);
+  CarryObservations obs = m.observe(t_s, dt_s, phase_before, partner.has_value(), partner_present,
+                                    cancel_requested_, read_status == DeviceStatus::error);
   obs.hands_at_grasp = state_.grasp_stage == GraspStage::close;
   m.obs.hands_at_grasp = obs.hands_at_grasp;
   if (step_carry(state_, obs, m.params.task)) m.enter_phase(state_, snap);

@@ -60,7 +60,7 @@ struct ApproachParams {
 };
 
 struct GripMonitorParams {
-  double holding_effort = 0.4;     // gripper effort above which it holds the table
+  double holding_effort = 0.4;  // gripper effort above which it holds the table
 };
 
 // The carry's controller setting, one for every partner, room and table. The base follows

@@ -136,7 +136,8 @@ std::optional<sim::Difficulty> generated_difficulty(const json& value) {
   if (!name.starts_with("generated:")) return std::nullopt;
   const std::optional<sim::Difficulty> d = sim::difficulty_from_string(std::string_view(name).substr(10));
   if (!d)
-    throw FieldError("parcours", "expected generated:easy, generated:paper or generated:hard, got " + shown(value));
+    throw FieldError("parcours",
+                     "expected generated:easy, generated:paper or generated:hard, got " + shown(value));
   return d;
 }
 
@@ -179,7 +180,8 @@ void validate_common(const json& body, const ParcoursSource& source, bool refere
     throw FieldError("table", "\"random\" needs a generated parcours (\"generated:<difficulty>\")");
   out["table"] = table;
   const json reference = body.contains("reference") ? body.at("reference") : json(reference_default);
-  if (!reference.is_boolean()) throw FieldError("reference", "must be true or false, got " + shown(reference));
+  if (!reference.is_boolean())
+    throw FieldError("reference", "must be true or false, got " + shown(reference));
   out["reference"] = reference;
   const json human = body.contains("human") ? body.at("human") : json::object();
   if (population == "varied" && !human.empty())
@@ -199,9 +201,10 @@ void validate_common(const json& body, const ParcoursSource& source, bool refere
 
 json validate_carry_request(const json& body, const ParcoursSource& parcours) {
   if (!body.is_object()) throw FieldError("body", "must be a JSON object");
-  refuse_unknown(body, {"type", "parcours", "seed", "pace", "human", "max_sim_time_s", "population", "table",
-                        "reference"},
-                 "");
+  refuse_unknown(
+      body,
+      {"type", "parcours", "seed", "pace", "human", "max_sim_time_s", "population", "table", "reference"},
+      "");
   json out = json::object();
   if (body.contains("type") && body.at("type") != "carry")
     throw FieldError("type", "must be \"carry\", got " + shown(body.at("type")));
@@ -216,8 +219,9 @@ json validate_carry_request(const json& body, const ParcoursSource& parcours) {
 
 json validate_experiment_request(const json& body, const ParcoursSource& parcours) {
   if (!body.is_object()) throw FieldError("body", "must be a JSON object");
-  refuse_unknown(body, {"parcours", "trials", "seed", "human", "max_sim_time_s", "population", "table", "reference"},
-                 "");
+  refuse_unknown(
+      body, {"parcours", "trials", "seed", "human", "max_sim_time_s", "population", "table", "reference"},
+      "");
   json out = json::object();
   validate_common(body, parcours, true, out);
   out["trials"] = integer_field(body, "trials", 10, 1, kMaxTrials);

@@ -22,7 +22,8 @@ TrialConfig experiment_trial(const ExperimentSpec& spec, int index) {
     params.random_table = spec.generated->random_table;
     params.max_trial_s = config.max_sim_time_s;
     config.parcours =
-        generate_parcours(*config.robot_description, config.seed, spec.generated->difficulty, params).parcours;
+        generate_parcours(*config.robot_description, config.seed, spec.generated->difficulty, params)
+            .parcours;
   }
   if (config.parcours.table != spec.trial.parcours.table) {
     if (!spec.models)

@@ -156,9 +156,8 @@ void classify_failure(const World& world, const CarryState& state, bool aborted,
     const HumanPhase h = world.human().phase();
     if (result.human_gave_up)
       result.failure_cause = "partner_gave_up";
-    else if (result.failure_cause == "partner_lost" &&
-             (h == HumanPhase::at_goal || h == HumanPhase::lower || h == HumanPhase::release ||
-              h == HumanPhase::done))
+    else if (result.failure_cause == "partner_lost" && (h == HumanPhase::at_goal || h == HumanPhase::lower ||
+                                                        h == HumanPhase::release || h == HumanPhase::done))
       result.failure_cause = "lowering_missed";
   }
 }

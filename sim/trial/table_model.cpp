@@ -128,10 +128,10 @@ TableModelLearning learn_table_model(const hw::RobotDescription& robot,
     const double distance_m = params.distances_m[static_cast<std::size_t>(k) % nd];
     const double height_m = params.heights_m[(static_cast<std::size_t>(k) / nd) % nh];
     const Eigen::Vector3d eye =
-        T_world_table *
-        Eigen::Vector3d(shift_m.x() + distance_m * std::cos(angle), distance_m * std::sin(angle),
-                        height_m - table.height_m);
-    const Eigen::Vector3d target = T_world_table * (params.view_target_table_m + Eigen::Vector3d(shift_m.x(), 0, 0));
+        T_world_table * Eigen::Vector3d(shift_m.x() + distance_m * std::cos(angle),
+                                        distance_m * std::sin(angle), height_m - table.height_m);
+    const Eigen::Vector3d target =
+        T_world_table * (params.view_target_table_m + Eigen::Vector3d(shift_m.x(), 0, 0));
     const Eigen::Isometry3d T_world_camera = look_at(eye, target);
     renderer.render(scene.scene(), T_world_camera, 0.0, static_cast<std::uint64_t>(k), frame);
     TrainingViewReport report;
