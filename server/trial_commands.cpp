@@ -72,28 +72,28 @@ std::shared_ptr<const hw::RobotDescription> load_robot(const RobotFilesOptions& 
   }
 }
 
-bool load_robot_knowledge(const RobotFilesOptions& store, sim::TrialConfig& config, bool report) {
-  const std::string path = store.path();
+std::shared_ptr<sim::TableModelCache> load_robot_knowledge(const RobotFilesOptions& store,
+                                                           sim::TrialConfig& config, bool report) {
   config.robot_description = load_robot(store);
-  if (!config.robot_description) return false;
-  sim::TableModelSource s;
+  if (!config.robot_description) return nullptr;
+  auto models = std::make_shared<sim::TableModelCache>(config.robot_description, store.path());
   try {
-    config.table_model = std::make_shared<const ObjectModel>(
-        sim::load_or_learn_table_model(*config.robot_description, path, &s));
+    config.table_model = models->model(config.parcours.table);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cocarry: table model: %s\n", e.what());
-    return false;
+    return nullptr;
   }
-  if (!report) return true;
+  if (!report) return models;
+  const sim::TableModelSource s = models->source(config.parcours.table);
   if (s.loaded)
-    std::fprintf(stderr, "table model: loaded %s (%.2f s)\n", path.c_str(), s.seconds);
+    std::fprintf(stderr, "table model: loaded %s (%.2f s)\n", s.file.c_str(), s.seconds);
   else if (s.saved)
     std::fprintf(stderr, "table model: none stored, learned in %.1f s and saved to %s\n", s.seconds,
-                 path.c_str());
+                 s.file.c_str());
   else
     std::fprintf(stderr, "table model: none stored, learned in %.1f s; not saved: %s\n", s.seconds,
                  s.save_error.c_str());
-  return true;
+  return models;
 }
 
 int run_learn_model_command(const LearnModelOptions& options) {
@@ -213,14 +213,11 @@ int run_experiment_command(const ExperimentOptions& options) {
     return 2;
   }
   if (!spec.generated && !load(options.parcours, spec.trial.parcours)) return 2;
-  if (!load_robot_knowledge(options.store, spec.trial)) return 2;
+  // The parcours' table's model; other tables' (generated rooms) come from the same cache.
+  spec.models = load_robot_knowledge(options.store, spec.trial);
+  if (!spec.models) return 2;
   spec.population = *sim::population_from_string(options.population);
   spec.reference = options.reference;
-  if (options.random_table) {
-    spec.models = std::make_shared<sim::TableModelCache>(spec.trial.robot_description, options.store.path());
-    std::fprintf(stderr, "other tables' models: learned on first use, kept in %s\n",
-                 (std::filesystem::path(options.store.path()).parent_path() / "models").c_str());
-  }
   spec.trial.seed = options.seed;
   spec.trials = options.trials;
   spec.threads = options.threads;

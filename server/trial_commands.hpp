@@ -10,7 +10,8 @@
 
 namespace cocarry::sim {
 struct TrialConfig;
-}
+class TableModelCache;
+}  // namespace cocarry::sim
 namespace cocarry::hw {
 struct RobotDescription;
 }
@@ -72,15 +73,17 @@ struct LearnModelOptions {
   bool json = false;
 };
 
-// What every trial of a command brings along: the robot's description, and the stored
-// table model, loaded or (when the file does not exist) learned and saved. Prints what it
-// did on stderr when report is set; on an unreadable or invalid file prints one line naming
-// it and returns false.
 // The robot description of robot_dir; nullptr after printing one line naming what is wrong.
 std::shared_ptr<const hw::RobotDescription> load_robot(const RobotFilesOptions& store);
 
-[[nodiscard]] bool load_robot_knowledge(const RobotFilesOptions& store, sim::TrialConfig& config,
-                                        bool report = true);
+// What every trial of a command brings along: the robot's description, and the model of
+// the table config.parcours describes, loaded or (when its file does not exist) learned and
+// saved (the paper's table in store.path(), others beside it in models/). Returns the
+// model cache (for other tables' models), or nullptr after printing one line naming the
+// unreadable or invalid file. Prints what it did on stderr when report is set.
+[[nodiscard]] std::shared_ptr<sim::TableModelCache> load_robot_knowledge(const RobotFilesOptions& store,
+                                                                         sim::TrialConfig& config,
+                                                                         bool report = true);
 
 int run_trial_command(const RunOptions& options);
 int run_experiment_command(const ExperimentOptions& options);

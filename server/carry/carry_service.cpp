@@ -442,7 +442,10 @@ void CarryService::run_task(std::int64_t id, const std::shared_ptr<std::atomic<b
   config.robot_description = params_.robot;
   spec.models = params_.models;
   try {
-    config.table_model = params_.models->model();  // waits while the model is being learned
+    // The model of the request's parcours' table (a generated room's table is drawn
+    // later: run_experiment_trial takes its model from spec.models). Waits while the model
+    // is being learned.
+    config.table_model = params_.models->model(config.parcours.table);
   } catch (const std::exception& e) {
     finish(id, "failed", "", std::string("no table model: ") + e.what(), task->experiment_id);
     return;
