@@ -449,14 +449,21 @@ function renderPopulation(root, table) {
   root.appendChild(figs);
 }
 
-// Counts per bin of width `bin` over the values' range.
-function drawHistogram(canvas, values, bin, colour) {
+// A canvas sized to its CSS box (or defaultWidth x 150) at the device's pixel ratio, for
+// drawing in CSS pixels.
+function chartContext(canvas, defaultWidth) {
   const dpr = window.devicePixelRatio || 1;
-  const w = canvas.clientWidth || 220, h = canvas.clientHeight || 150;
+  const w = canvas.clientWidth || defaultWidth, h = canvas.clientHeight || 150;
   canvas.width = Math.round(w * dpr); canvas.height = Math.round(h * dpr);
   const ctx = canvas.getContext("2d");
   ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
   ctx.font = "10px system-ui, sans-serif";
+  return { ctx, w, h };
+}
+
+// Counts per bin of width `bin` over the values' range.
+function drawHistogram(canvas, values, bin, colour) {
+  const { ctx, w, h } = chartContext(canvas, 220);
   if (!values.length) { ctx.fillStyle = "#8b96a3"; ctx.fillText("no values", 8, 20); return; }
   const lo = Math.floor(Math.min(...values) / bin) * bin, hi = Math.max(...values);
   const n = Math.max(1, Math.floor((hi - lo) / bin) + 1);
@@ -481,12 +488,7 @@ function drawBoxPlot(canvas, column) {
   const groups = [["sim", column.values_s.filter((v) => typeof v === "number"), "#4ea1ff"]];
   if (column.paper) groups.push(["paper", column.paper.values_s.filter((v) => typeof v === "number"), "#e3b341"]);
   const all = groups.flatMap((g) => g[1]);
-  const dpr = window.devicePixelRatio || 1;
-  const w = canvas.clientWidth || 150, h = canvas.clientHeight || 150;
-  canvas.width = Math.round(w * dpr); canvas.height = Math.round(h * dpr);
-  const ctx = canvas.getContext("2d");
-  ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
-  ctx.font = "10px system-ui, sans-serif";
+  const { ctx, w, h } = chartContext(canvas, 150);
   if (!all.length) { ctx.fillStyle = "#8b96a3"; ctx.fillText("not reached", 8, 20); return; }
   let lo = Math.min(...all), hi = Math.max(...all);
   const pad = Math.max(1, (hi - lo) * 0.1);
