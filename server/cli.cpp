@@ -25,6 +25,7 @@ constexpr std::size_t kMaxBodyLimitBytes = std::size_t{1} << 30;
 constexpr int kMaxThreads = 64;
 // Deeper documents would let nlohmann's recursive dump() and copy run out of stack.
 constexpr int kMaxJsonDepth = 1000;
+constexpr int kMaxRealtimePriority = 99;  // sched_get_priority_max(SCHED_FIFO) on Linux
 
 const OptionSpec<ServeOptions> kServeOptions[] = {
     {"--listen", "HOST:PORT", "address to listen on (default 127.0.0.1:8080; port 0 picks a free port)",
@@ -90,6 +91,14 @@ const OptionSpec<ServeOptions> kServeOptions[] = {
        std::size_t n = 0;
        if (auto e = parse_integer<std::size_t>(v, 1, 1 << 20, n)) return e;
        o.max_queued_tasks = n;
+       return std::nullopt;
+     }},
+    {"--realtime-priority", "N",
+     "SCHED_FIFO priority 1..99 of the live robot's thread during a carry; 0: normal scheduling (default 50)",
+     [](std::string_view v, ServeOptions& o) -> Error {
+       int n = 0;
+       if (auto e = parse_integer<int>(v, 0, kMaxRealtimePriority, n)) return e;
+       o.realtime_priority = n;
        return std::nullopt;
      }},
     {"--token-file", "FILE",
@@ -471,6 +480,9 @@ void apply_server_config(const nlohmann::json& section, const std::string& file,
       p.max_queued_tasks = config_count(section, k, file);
     } else if (key == "max_experiment_trials") {
       p.max_experiment_trials = config_count(section, k, file);
+    } else if (key == "realtime_priority") {
+      p.realtime_priority =
+          static_cast<int>(std::min<std::size_t>(config_count(section, k, file), kMaxRealtimePriority + 1));
     } else if (key == "token_file") {
       token_file = path_of(config_string(section, k, file));
     } else if (key == "open_reads") {
@@ -582,6 +594,7 @@ server::ServerParams resolve_server_params(const ServeOptions& o) {
   if (o.threads) p.threads = *o.threads;
   if (o.json_max_depth) p.json_max_depth = *o.json_max_depth;
   if (o.max_queued_tasks) p.max_queued_tasks = *o.max_queued_tasks;
+  if (o.realtime_priority) p.realtime_priority = *o.realtime_priority;
   if (o.token_file) token_file = *o.token_file;
   if (o.open_reads) p.access.open_reads = true;
   if (o.cors_origins) p.access.cors_origins = split_list(*o.cors_origins);
@@ -605,6 +618,7 @@ server::ServerParams resolve_server_params(const ServeOptions& o) {
   check_range<double>("shutdown_grace_s", p.shutdown_grace_s, 0.0, 60.0);
   check_range<std::size_t>("max_queued_tasks", p.max_queued_tasks, 1, 1 << 20);
   check_range<std::size_t>("max_experiment_trials", p.max_experiment_trials, 1, 1 << 20);
+  check_range<int>("realtime_priority", p.realtime_priority, 0, kMaxRealtimePriority);
 
   std::error_code ec;
   if (!fs::is_directory(p.web_root, ec))

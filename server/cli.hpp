@@ -26,6 +26,7 @@ struct ServeOptions {
   std::optional<int> threads;
   std::optional<int> json_max_depth;
   std::optional<std::size_t> max_queued_tasks;
+  std::optional<int> realtime_priority;
   std::optional<std::string> token_file;
   bool open_reads = false;
   std::optional<std::string> cors_origins;  // comma-separated

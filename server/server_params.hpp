@@ -48,6 +48,9 @@ struct ServerParams {
   /// queue, and experiment trials that may be queued or running; beyond, 429.
   std::size_t max_queued_tasks = 64;
   std::size_t max_experiment_trials = 200;
+  /// SCHED_FIFO priority of the live robot's thread during a carry (1..99; 0: normal
+  /// scheduling); CarryServiceParams::live_realtime_priority says why 50.
+  int realtime_priority = 50;
   /// Token, open reads and CORS origins (access.hpp). A host beyond loopback requires a
   /// token (the command line refuses to start without one).
   AccessParams access;

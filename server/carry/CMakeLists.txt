@@ -4,6 +4,7 @@ add_library(cocarry_server_carry STATIC
   carry_request.cpp
   telemetry_json.cpp
   camera_png.cpp
+  progress_writer.cpp
   carry_service.cpp
   carry_routes.cpp
   dashboard_json.cpp)

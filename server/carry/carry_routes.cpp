@@ -493,6 +493,7 @@ std::shared_ptr<CarryService> install_carry_api(Router& router, Hub& hub, CarryS
   params.data_dir = server.data_dir;
   params.max_queued_tasks = server.max_queued_tasks;
   params.max_experiment_trials = server.max_experiment_trials;
+  params.live_realtime_priority = server.realtime_priority;
   auto service = std::make_shared<CarryService>(
       params, [&hub](const std::string& topic, std::string text) { hub.publish(topic, std::move(text)); });
   add_carry_routes(router, *service);

@@ -1,10 +1,13 @@
 #include "server/carry/carry_service.hpp"
 
 #include <malloc.h>
+#include <pthread.h>
+#include <sched.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <limits>
 
 #include "server/carry/telemetry_json.hpp"
@@ -77,6 +80,42 @@ void run_contained(std::int64_t id, Run&& run, Fail&& fail) {
 // or wait_idle() does not wait for it.
 void release_trial_memory() { malloc_trim(0); }
 
+// The live robot's thread drives each carry under SCHED_FIFO, as ros2_control's controller
+// manager runs its loop: at normal priority on a busy machine the scheduler delays its
+// cycles past their deadline (README "Hardening" has the figures). Threads the trial
+// starts (the simulated camera's renderer) inherit the policy. Back to normal scheduling
+// between carries, so that learning a model or idling never holds a core.
+class RealtimeScope {
+ public:
+  // priority 0 keeps normal scheduling. When the OS refuses (no CAP_SYS_NICE or
+  // RLIMIT_RTPRIO), warns once per `warned` flag and runs at normal priority.
+  RealtimeScope(int priority, bool& warned) {
+    if (priority <= 0) return;
+    sched_param param{};
+    param.sched_priority = priority;
+    const int err = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+    active_ = err == 0;
+    if (!active_ && !warned) {
+      warned = true;
+      spdlog::warn(
+          "live robot: SCHED_FIFO priority {} refused ({}): it runs at normal priority and may miss "
+          "control deadlines under load (give the process CAP_SYS_NICE or RLIMIT_RTPRIO, systemd "
+          "LimitRTPRIO=, or --realtime-priority 0 to silence this)",
+          priority, std::strerror(err));
+    }
+  }
+  ~RealtimeScope() {
+    if (!active_) return;
+    sched_param param{};
+    pthread_setschedparam(pthread_self(), SCHED_OTHER, &param);
+  }
+  RealtimeScope(const RealtimeScope&) = delete;
+  RealtimeScope& operator=(const RealtimeScope&) = delete;
+
+ private:
+  bool active_ = false;
+};
+
 std::string parcours_name(const json& request) {
   const json& p = request.at("parcours");
   if (p.is_string()) return p.get<std::string>();
@@ -97,7 +136,7 @@ class CarryService::Observer final : public sim::TrialObserver {
 
   void on_phase(CarryPhase phase, double /*t_s*/) override {
     progress_ = std::max(progress_, phase_progress(phase));
-    service_.store_.update_progress(id_, to_string(phase), progress_);
+    service_.progress_writer_.post(id_, to_string(phase), progress_);
     service_.publish_task(id_, "running", to_string(phase));
   }
 
@@ -408,7 +447,11 @@ void CarryService::live_worker() {
       continue;
     }
     run_contained(
-        id, [&] { run_task(id, flag, true); },
+        id,
+        [&] {
+          const RealtimeScope realtime(params_.live_realtime_priority, realtime_warned_);
+          run_task(id, flag, true);
+        },
         [&](const std::string& reason) { finish(id, "failed", "", reason, experiment_of(store_, id)); });
     set_telemetry(idle_telemetry_json(static_cast<std::int64_t>(queued)).dump());
     {
@@ -481,6 +524,7 @@ void CarryService::run_task(std::int64_t id, const std::shared_ptr<std::atomic<b
 
 void CarryService::finish(std::int64_t id, const std::string& state, const std::string& result_json,
                           const std::string& error, std::int64_t experiment_id) {
+  progress_writer_.flush();  // a finished task shows the phase it ended in
   if (store_.finish_task(id, state, result_json, error)) {
     const auto task = store_.task(id);
     publish_task(id, state, task ? task->phase : "");

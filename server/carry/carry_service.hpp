@@ -27,6 +27,7 @@
 #include <Eigen/Geometry>
 
 #include "server/carry/carry_request.hpp"
+#include "server/carry/progress_writer.hpp"
 #include "server/carry/store.hpp"
 #include "server/metrics.hpp"
 #include "sim/trial/table_model.hpp"
@@ -46,6 +47,10 @@ struct CarryServiceParams {
   std::shared_ptr<sim::TableModelCache> models;
   int fast_workers = 0;        // threads for fast tasks and trials; 0 = one per core
   double realtime_pace = 1.0;  // the live robot's pace (1 = wall clock)
+  // SCHED_FIFO priority (1..99) of the live robot's thread while it runs a carry; 0 keeps
+  // normal scheduling. 50 is ros2_control's controller manager's: level with threaded
+  // interrupt handlers, below the kernel's watchdogs (99).
+  int live_realtime_priority = 50;
   // Telemetry rate of the live robot in robot time (the runner emits on the k / rate grid
   // of its 10 ms control cycles, so 20 Hz is a steady 50 ms).
   double live_telemetry_hz = 20.0;
@@ -157,6 +162,7 @@ class CarryService {
   CarryServiceParams params_;
   PublishFn publish_;
   Store store_;
+  ProgressWriter progress_writer_{store_};  // phases of running tasks, off their threads
 
   mutable std::mutex mutex_;
   std::condition_variable wake_;
@@ -175,6 +181,7 @@ class CarryService {
   bool frame_table_tracked_ = false;
   std::optional<std::string> model_json_;
   LiveRobotStats live_stats_;
+  bool realtime_warned_ = false;  // live thread only
 
   std::vector<std::thread> threads_;  // last: started after the members above exist
 };

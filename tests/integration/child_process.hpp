@@ -91,6 +91,7 @@ class ChildProcess {
   }
 
   void signal(int sig) { kill(pid_, sig); }
+  pid_t pid() const { return pid_; }
 
   // Exit code, or nothing if it does not exit in time (or dies from a signal: -signal).
   std::optional<int> wait(std::chrono::milliseconds timeout) {

@@ -45,6 +45,7 @@ class ServerProcess {
   }
 
   const std::string& port() const { return port_; }
+  pid_t pid() const { return process_.pid(); }
   // True while the process has not exited.
   bool alive() { return !process_.wait(std::chrono::milliseconds(1)).has_value(); }
 

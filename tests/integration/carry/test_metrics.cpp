@@ -5,6 +5,8 @@
 // histogram and deadline misses, tracker time, RSS. Telemetry carries the deadline misses.
 #include <gtest/gtest.h>
 
+#include <sched.h>
+
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -28,6 +30,26 @@ std::pair<int, std::string> promtool_check(const std::string& text, const fs::pa
   std::stringstream s;
   s << o.rdbuf();
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, s.str()};
+}
+
+// Threads of process `pid` scheduled SCHED_FIFO at `priority`.
+int fifo_threads(pid_t pid, int priority) {
+  int n = 0;
+  for (const auto& task : fs::directory_iterator("/proc/" + std::to_string(pid) + "/task")) {
+    const pid_t tid = static_cast<pid_t>(std::stol(task.path().filename().string()));
+    sched_param param{};
+    if (sched_getscheduler(tid) == SCHED_FIFO && sched_getparam(tid, &param) == 0 &&
+        param.sched_priority == priority)
+      ++n;
+  }
+  return n;
+}
+
+std::string file_text(const fs::path& file) {
+  std::ifstream in(file);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 // Sample values by their full name with labels ("cocarry_tasks{state=\"running\"}").
@@ -62,6 +84,12 @@ TEST(Metrics, PrometheusTextDuringARealtimeCarry) {
     }
     ASSERT_GT(telemetry.value("t", 0.0), 3.0) << telemetry.dump().substr(0, 300);
     ASSERT_TRUE(telemetry.contains("deadline_misses")) << "telemetry carries the deadline misses";
+    // The live robot drives the carry at SCHED_FIFO 50 (its thread and the camera's render
+    // thread), or says at start that the OS refused it.
+    const bool refused =
+        file_text(root / "data.log").find("SCHED_FIFO priority 50 refused") != std::string::npos;
+    if (!refused)
+      EXPECT_GE(fifo_threads(server.pid(), 50), 1) << "no SCHED_FIFO thread during a realtime carry";
     EXPECT_EQ(request(port, "GET", "/api/nope").status, 404);
     EXPECT_EQ(request(port, "GET", "/api/tasks/" + id).status, 200);
 

@@ -3,6 +3,12 @@
 #include <filesystem>
 #include <random>
 
+#include <sqlite3.h>
+
+#include <chrono>
+#include <thread>
+
+#include "server/carry/progress_writer.hpp"
 #include "server/carry/store.hpp"
 
 namespace cocarry::server {
@@ -134,6 +140,56 @@ TEST_F(StoreTest, UnopenableDatabaseNamesTheFile) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("cocarry.sqlite3"), std::string::npos) << e.what();
   }
+}
+
+// A trial's thread posts its phase and goes on while the database is locked by another
+// process (which makes a store write wait up to its busy timeout); the latest phase
+// reaches the store once the lock is gone.
+TEST_F(StoreTest, ProgressPostsNeverWaitForTheStoreAndTheLatestIsWritten) {
+  Store store(dir_);
+  const std::int64_t id = store.create_task("carry", R"({"parcours":"parcours1"})").id;
+  store.mark_running(id);
+  ProgressWriter writer(store);
+
+  sqlite3* other = nullptr;
+  ASSERT_EQ(sqlite3_open((dir_ / "cocarry.sqlite3").string().c_str(), &other), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(other, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
+  const auto t0 = std::chrono::steady_clock::now();
+  writer.post(id, "approach", 0.1);
+  writer.post(id, "grasp", 0.2);  // the writer may be waiting on the lock with "approach"
+  writer.post(id, "lift", 0.3);
+  const double post_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_EQ(sqlite3_exec(other, "COMMIT", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(other);
+  EXPECT_LT(post_s, 0.25) << "post() waited for the locked store";
+
+  writer.flush();
+  const auto task = store.task(id);
+  ASSERT_TRUE(task);
+  EXPECT_EQ(task->phase, "lift");
+  EXPECT_DOUBLE_EQ(task->progress, 0.3);
+  EXPECT_EQ(writer.dropped(), 0u);
+}
+
+// More tasks pending than the writer holds: the surplus is dropped and counted, never
+// queued without bound.
+TEST_F(StoreTest, ProgressOfTooManyTasksAtOnceIsDroppedAndCounted) {
+  Store store(dir_);
+  sqlite3* other = nullptr;
+  ASSERT_EQ(sqlite3_open((dir_ / "cocarry.sqlite3").string().c_str(), &other), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(other, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
+  {
+    ProgressWriter writer(store);
+    writer.post(1, "approach", 0.1);  // may already be with the writer, waiting on the lock
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    for (std::int64_t id = 2; id < 2 + static_cast<std::int64_t>(ProgressWriter::kCapacity) + 5; ++id)
+      writer.post(id, "approach", 0.1);
+    EXPECT_GE(writer.dropped(), 4u);
+    EXPECT_LE(writer.dropped(), 5u);
+    ASSERT_EQ(sqlite3_exec(other, "COMMIT", nullptr, nullptr, nullptr), SQLITE_OK);
+  }
+  sqlite3_close(other);
 }
 
 }  // namespace
