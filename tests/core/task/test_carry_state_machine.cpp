@@ -1,7 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <cmath>
 #include <functional>
+#include <ostream>
+#include <string>
 #include <vector>
 
 #include "core/task/carry_state_machine.hpp"
@@ -92,7 +95,18 @@ const std::vector<TransitionCase> kCases = {
      CarryPhase::done},
 };
 
-INSTANTIATE_TEST_SUITE_P(Table, CarryTransitions, ::testing::ValuesIn(kCases));
+void PrintTo(const TransitionCase& c, std::ostream* os) { *os << c.name; }
+
+// Named by the case ("partner appears" -> partner_appears): stable test names across
+// builds (the default printer dumps the struct's bytes, pointers included).
+std::string case_name(const ::testing::TestParamInfo<TransitionCase>& info) {
+  std::string name = info.param.name;
+  for (char& ch : name)
+    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+  return name;
+}
+
+INSTANTIATE_TEST_SUITE_P(Table, CarryTransitions, ::testing::ValuesIn(kCases), case_name);
 
 TEST(CarryStateMachine, RegraspsAreBounded) {
   CarryParams params;
