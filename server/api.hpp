@@ -15,10 +15,14 @@ namespace cocarry::server {
 struct ApiRequest {
   std::string method;                         ///< "GET", "POST", ...
   std::string path;                           ///< as sent, without the query ("/api/tasks/7")
+  std::string base = "/api";                  ///< the prefix it came by: "/api" or "/api/v1"
   std::map<std::string, std::string> params;  ///< "{id}" segments of the route pattern
   std::map<std::string, std::string> query;   ///< decoded query parameters
   nlohmann::json body;                        ///< parsed JSON body (null when the route takes none)
 };
+
+/// The versioned prefix of every API route; "/api/..." is kept as its alias.
+inline constexpr std::string_view kApiV1Prefix = "/api/v1";
 
 /// What a handler returns; the HTTP layer adds Content-Length, Server and keep-alive.
 struct ApiResponse {
@@ -30,50 +34,63 @@ struct ApiResponse {
   static ApiResponse json(int status, const nlohmann::json& value);
 };
 
-/// Thrown by a handler to answer with a problem+json response instead of a result.
+/// Thrown by a handler to answer with a problem+json response instead of a result. The
+/// problem's type follows from the status (problem_type); field, when given, is the full
+/// JSON path of the offending value ("parcours.obstacles[2].radius") or the name of the
+/// offending query parameter.
 class ApiError : public std::runtime_error {
  public:
-  ApiError(int status, std::string detail, std::string type = {})
-      : std::runtime_error(detail), status_(status), detail_(std::move(detail)), type_(std::move(type)) {}
+  ApiError(int status, std::string detail, std::string field = {})
+      : std::runtime_error(detail), status_(status), detail_(std::move(detail)), field_(std::move(field)) {}
   int status() const { return status_; }
   const std::string& detail() const { return detail_; }
-  const std::string& type() const { return type_; }
+  const std::string& field() const { return field_; }
 
  private:
   int status_;
   std::string detail_;
-  std::string type_;
+  std::string field_;
 };
 
-/// Problem types (RFC 9457 "type", relative URI references). Each names one cause.
-inline constexpr std::string_view kProblemNoRoute = "/problems/no-route";
-inline constexpr std::string_view kProblemNotFound = "/problems/not-found";
-inline constexpr std::string_view kProblemMethodNotAllowed = "/problems/method-not-allowed";
-inline constexpr std::string_view kProblemBadRequest = "/problems/bad-request";
-inline constexpr std::string_view kProblemMalformedJson = "/problems/malformed-json";
-inline constexpr std::string_view kProblemJsonTooDeep = "/problems/json-too-deep";
-inline constexpr std::string_view kProblemNumberOutOfRange = "/problems/number-out-of-range";
-inline constexpr std::string_view kProblemUnsupportedMediaType = "/problems/unsupported-media-type";
-inline constexpr std::string_view kProblemBodyTooLarge = "/problems/body-too-large";
-inline constexpr std::string_view kProblemHeadersTooLarge = "/problems/headers-too-large";
-inline constexpr std::string_view kProblemUpgradeRequired = "/problems/upgrade-required";
-inline constexpr std::string_view kProblemTooManyRequests = "/problems/too-many-requests";
-inline constexpr std::string_view kProblemUnauthorized = "/problems/unauthorized";
-inline constexpr std::string_view kProblemForbidden = "/problems/forbidden";
-inline constexpr std::string_view kProblemInsufficientStorage = "/problems/insufficient-storage";
-inline constexpr std::string_view kProblemBusy = "/problems/busy";
-inline constexpr std::string_view kProblemInternal = "/problems/internal-error";
+/// The API's problem types (RFC 9457 "type", relative URI references): one per status, so a
+/// client can switch on either. Documented in the OpenAPI document and the README.
+inline constexpr std::string_view kProblemValidation = "/problems/validation";                        // 400
+inline constexpr std::string_view kProblemUnauthorized = "/problems/unauthorized";                    // 401
+inline constexpr std::string_view kProblemForbidden = "/problems/forbidden";                          // 403
+inline constexpr std::string_view kProblemNotFound = "/problems/not-found";                           // 404
+inline constexpr std::string_view kProblemMethodNotAllowed = "/problems/method-not-allowed";          // 405
+inline constexpr std::string_view kProblemConflict = "/problems/conflict";                            // 409
+inline constexpr std::string_view kProblemPayloadTooLarge = "/problems/payload-too-large";            // 413
+inline constexpr std::string_view kProblemUnsupportedMediaType = "/problems/unsupported-media-type";  // 415
+inline constexpr std::string_view kProblemUpgradeRequired = "/problems/upgrade-required";             // 426
+inline constexpr std::string_view kProblemTooManyRequests = "/problems/too-many-requests";            // 429
+inline constexpr std::string_view kProblemHeadersTooLarge = "/problems/headers-too-large";            // 431
+inline constexpr std::string_view kProblemInternal = "/problems/internal";                            // 500
+inline constexpr std::string_view kProblemUnavailable = "/problems/unavailable";                      // 503
+inline constexpr std::string_view kProblemInsufficientStorage = "/problems/insufficient-storage";     // 507
+
+struct ProblemTypeDoc {
+  int status;
+  std::string_view type;
+  std::string_view meaning;
+};
+/// Every problem type with its status and what it means (the OpenAPI document lists them).
+const std::vector<ProblemTypeDoc>& problem_types();
+
+/// The type of a problem with this status; an unlisted 4xx is "about:blank", an unlisted 5xx
+/// kProblemInternal.
+std::string_view problem_type(int status);
 
 /// The standard reason phrase ("Not Found"), or "Unknown" for an unlisted status.
 std::string_view status_reason(int status);
 
-/// An RFC 9457 problem object: type, title (the reason phrase), status, detail and,
-/// when not empty, instance. An empty type selects one from the status.
-nlohmann::json problem_json(int status, std::string_view detail, std::string_view type = {},
-                            std::string_view instance = {});
+/// An RFC 9457 problem object: type (problem_type(status)), title (the reason phrase),
+/// status, detail and, when not empty, instance and field.
+nlohmann::json problem_json(int status, std::string_view detail, std::string_view instance = {},
+                            std::string_view field = {});
 
 /// problem_json() as a response with Content-Type application/problem+json.
-ApiResponse problem_response(int status, std::string_view detail, std::string_view type = {},
-                             std::string_view instance = {});
+ApiResponse problem_response(int status, std::string_view detail, std::string_view instance = {},
+                             std::string_view field = {});
 
 }  // namespace cocarry::server

@@ -14,6 +14,7 @@
 #include "core/version.hpp"
 #include "server/cli_options.hpp"
 #include "server/install_paths.hpp"
+#include "server/trial_limits.hpp"
 
 namespace cocarry::cli {
 namespace {
@@ -147,7 +148,7 @@ OptionError set_table(std::string_view v, Options& o) {
 }
 template <class Options>
 OptionError set_seed(std::string_view v, Options& o) {
-  return parse_integer<std::uint64_t>(v, 0, std::uint64_t{1} << 53, o.seed);
+  return parse_integer<std::uint64_t>(v, 0, static_cast<std::uint64_t>(server::kMaxSeed), o.seed);
 }
 template <class Options>
 OptionError set_json(std::string_view, Options& o) {
@@ -219,7 +220,7 @@ const OptionSpec<ExperimentOptions> kExperimentOptions[] = {
      }},
     {"--trials", "N", "number of trials, seeds S..S+N-1 (default 10)",
      [](std::string_view v, ExperimentOptions& o) -> Error {
-       return parse_integer<int>(v, 1, 1000, o.trials);
+       return parse_integer<int>(v, 1, server::kMaxTrials, o.trials);
      }},
     {"--seed", "S", "first seed (default 1)", set_seed<ExperimentOptions>},
     {"--threads", "N", "trials run at once (default: one per core)",
@@ -276,7 +277,7 @@ const OptionSpec<GenerateParcoursOptions> kGenerateParcoursOptions[] = {
     {"--seed", "N", "seed of the parcours; required",
      [](std::string_view v, GenerateParcoursOptions& o) -> Error {
        o.has_seed = true;
-       return parse_integer<std::uint64_t>(v, 0, std::uint64_t{1} << 53, o.seed);
+       return parse_integer<std::uint64_t>(v, 0, static_cast<std::uint64_t>(server::kMaxSeed), o.seed);
      }},
     {"--difficulty", "easy|paper|hard", "how tight (default paper)",
      [](std::string_view v, GenerateParcoursOptions& o) -> Error {
@@ -340,6 +341,12 @@ ParsedCommandLine parse_trial(std::string_view name, std::string_view summary,
     if (p.options.parcours.empty()) return error(std::string(name) + ": --parcours is required");
     if constexpr (requires { p.options.out_dir; })
       if (needs_out && p.options.out_dir.empty()) return error(std::string(name) + ": --out is required");
+    // As POST /api/experiments: every trial's seed is in range.
+    if constexpr (requires { p.options.trials; })
+      if (p.options.seed + static_cast<std::uint64_t>(p.options.trials) - 1 >
+          static_cast<std::uint64_t>(server::kMaxSeed))
+        return error(std::string(name) + ": --seed + --trials - 1 must be at most " +
+                     std::to_string(server::kMaxSeed));
   }
   return lift(std::move(p));
 }

@@ -117,7 +117,7 @@ struct Context {
 http::response<http::string_body> to_http(const ApiResponse& r, unsigned version, bool keep_alive) {
   http::response<http::string_body> res{static_cast<http::status>(r.status), version};
   res.set(http::field::server, kServerName);
-  res.set(http::field::content_type, r.content_type);
+  if (!r.content_type.empty()) res.set(http::field::content_type, r.content_type);  // none on a 204
   res.set(http::field::cache_control, "no-store");
   res.set("X-Content-Type-Options", "nosniff");
   res.set("Content-Security-Policy", std::string(kApiCsp));
@@ -352,7 +352,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession>, public Con
       handle(req);
     } catch (const std::exception& e) {
       spdlog::error("http request failed peer={} target=\"{}\": {}", peer_, sv(req.target()), e.what());
-      respond(req, problem_response(500, "the request failed; see the server log", kProblemInternal));
+      respond(req, problem_response(500, "the request failed; see the server log"));
     }
   }
 
@@ -377,7 +377,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession>, public Con
       spdlog::warn("ws refused peer={} origin=\"{}\"", peer_, origin);
       return respond(
           req, problem_response(403, "WebSocket upgrade from a foreign origin '" + std::string(origin) + "'",
-                                kProblemForbidden, path));
+                                path));
     }
     if ((api || path == "/ws" || path == "/metrics") &&
         !authorized(access, sv(req.method_string()), sv(req[http::field::authorization]),
@@ -386,7 +386,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession>, public Con
           problem_response(401,
                            "this server needs its token: Authorization: Bearer <the --token-file's "
                            "content>",
-                           kProblemUnauthorized, path);
+                           path);
       r.headers.emplace_back("WWW-Authenticate", "Bearer realm=\"cocarry\"");
       return respond(req, r);
     }
@@ -394,7 +394,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession>, public Con
     if (path == "/metrics" && ctx_.metrics != nullptr) {
       route_label_ = "metrics";
       if (req.method() != http::verb::get && req.method() != http::verb::head) {
-        ApiResponse r = problem_response(405, "/metrics allows GET only", kProblemMethodNotAllowed, path);
+        ApiResponse r = problem_response(405, "/metrics allows GET only", path);
         r.headers.emplace_back("Allow", "GET, HEAD");
         return respond(req, r);
       }
@@ -416,11 +416,10 @@ class HttpSession : public std::enable_shared_from_this<HttpSession>, public Con
         std::make_shared<WebsocketSession>(stream_.release_socket(), ctx_)->run(parser_->release());
         return;
       }
-      return respond(req, problem_response(404, "WebSocket is served on /ws only", kProblemNotFound, path));
+      return respond(req, problem_response(404, "WebSocket is served on /ws only", path));
     }
     if (path == "/ws") {
-      ApiResponse r =
-          problem_response(426, "GET /ws must be a WebSocket upgrade", kProblemUpgradeRequired, path);
+      ApiResponse r = problem_response(426, "GET /ws must be a WebSocket upgrade", path);
       r.headers.emplace_back("Upgrade", "websocket");
       return respond(req, r);
     }
@@ -435,8 +434,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession>, public Con
   void serve_static(const http::request<http::string_body>& req) {
     const std::string_view target = sv(req.target());
     if (req.method() != http::verb::get && req.method() != http::verb::head) {
-      ApiResponse r = problem_response(405, "static files allow GET and HEAD only", kProblemMethodNotAllowed,
-                                       target.substr(0, target.find('?')));
+      ApiResponse r =
+          problem_response(405, "static files allow GET and HEAD only", target.substr(0, target.find('?')));
       r.headers.emplace_back("Allow", "GET, HEAD");
       return respond(req, r);
     }
@@ -445,12 +444,12 @@ class HttpSession : public std::enable_shared_from_this<HttpSession>, public Con
       spdlog::info("http static refused peer={} target=\"{}\" status={} reason=\"{}\"", peer_, target,
                    found.status, found.reason);
       return respond(req, problem_response(found.status, found.status == 404 ? "no such file" : found.reason,
-                                           {}, target.substr(0, target.find_first_of("?#"))));
+                                           target.substr(0, target.find_first_of("?#"))));
     }
     http::file_body::value_type body;
     error_code ec;
     body.open(found.file.c_str(), beast::file_mode::scan, ec);
-    if (ec) return respond(req, problem_response(404, "no such file", {}, target));
+    if (ec) return respond(req, problem_response(404, "no such file", target));
     const auto size = body.size();
     const std::string type(mime_type(found.file.filename().string()));
     auto fill = [&](auto& res) {
@@ -495,7 +494,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession>, public Con
     spdlog::info("http refused peer={} status={} detail=\"{}\"", peer_, status, detail);
     std::string_view instance;
     if (parser_ && parser_->is_header_done()) instance = sv(parser_->get().target());
-    send(to_http(problem_response(status, detail, {}, instance), 11, false), true);
+    send(to_http(problem_response(status, detail, instance), 11, false), true);
   }
 
   double elapsed_s() const {

@@ -120,24 +120,33 @@ Router::Match Router::match(std::string_view method, std::string_view path) cons
   return result;
 }
 
+std::optional<std::string> unversioned_api_path(std::string_view path) {
+  // /api/v1/... is the versioned name of every route, /api/... its alias (README
+  // "Compatibility"); routes are registered once, under /api.
+  if (path == kApiV1Prefix) return std::string("/api");
+  if (path.starts_with(kApiV1Prefix) && path[kApiV1Prefix.size()] == '/')
+    return "/api" + std::string(path.substr(kApiV1Prefix.size()));
+  return std::nullopt;
+}
+
 ApiResponse Router::dispatch(const RawRequest& request, std::string* route) const {
   const auto qmark = request.target.find('?');
   const std::string_view path = request.target.substr(0, qmark);
   const std::string_view query =
       qmark == std::string_view::npos ? std::string_view{} : request.target.substr(qmark + 1);
+  const std::optional<std::string> unversioned = unversioned_api_path(path);
+  const std::string_view base = unversioned ? kApiV1Prefix : std::string_view("/api");
 
-  Match m = match(request.method, path);
+  Match m = match(request.method, unversioned ? std::string_view(*unversioned) : path);
   if (route != nullptr) *route = m.route != nullptr ? m.route->pattern : "unmatched";
   if (m.route == nullptr) {
-    if (m.allowed.empty()) {
-      return problem_response(404, "no API route for " + std::string(path), kProblemNoRoute, path);
-    }
+    if (m.allowed.empty()) return problem_response(404, "no API route for " + std::string(path), path);
     std::string allow;
     for (const auto& a : m.allowed) allow += (allow.empty() ? "" : ", ") + a;
     ApiResponse r = problem_response(405,
                                      "method " + std::string(request.method) + " is not allowed on " +
                                          std::string(path) + "; allowed: " + allow,
-                                     kProblemMethodNotAllowed, path);
+                                     path);
     r.headers.emplace_back("Allow", allow);
     return r;
   }
@@ -145,29 +154,40 @@ ApiResponse Router::dispatch(const RawRequest& request, std::string* route) cons
   ApiRequest api;
   api.method = std::string(request.method);
   api.path = std::string(path);
+  api.base = std::string(base);
   api.params = std::move(m.params);
   auto q = parse_query(query);
-  if (!q)
-    return problem_response(400, "malformed percent-encoding in the query string", kProblemBadRequest, path);
+  if (!q) return problem_response(400, "malformed percent-encoding in the query string", path);
   api.query = std::move(*q);
+  // Unknown query parameters are refused like unknown body fields: a misspelt ?limt= must
+  // not silently give the default.
+  for (const auto& [name, value] : api.query) {
+    const auto& known = m.route->doc.query;
+    if (std::find(known.begin(), known.end(), name) != known.end()) continue;
+    std::string takes;
+    for (const std::string& k : known) takes += (takes.empty() ? "" : ", ") + k;
+    return problem_response(400,
+                            "unknown query parameter '" + name + "'; " + m.route->method + " " +
+                                m.route->pattern + " takes " + (takes.empty() ? "none" : takes),
+                            path, name);
+  }
 
   if (m.route->doc.body == BodyKind::kJson) {
     if (!is_json_media_type(request.content_type)) {
       return problem_response(
           415, "expected Content-Type application/json, got '" + std::string(request.content_type) + "'",
-          kProblemUnsupportedMediaType, path);
+          path);
     }
     ClientJson parsed = parse_client_json(request.body, json_max_depth_);
     switch (parsed.error) {
       case ClientJsonError::kNone:
         break;
       case ClientJsonError::kSyntax:
-        return problem_response(400, "request body is not valid JSON: " + parsed.detail,
-                                kProblemMalformedJson, path);
+        return problem_response(400, "request body is not valid JSON: " + parsed.detail, path);
       case ClientJsonError::kTooDeep:
-        return problem_response(400, "request body is " + parsed.detail, kProblemJsonTooDeep, path);
+        return problem_response(400, "request body is " + parsed.detail, path);
       case ClientJsonError::kNumberRange:
-        return problem_response(400, "request body has a " + parsed.detail, kProblemNumberOutOfRange, path);
+        return problem_response(400, "request body has a " + parsed.detail, path);
     }
     api.body = std::move(parsed.value);
   }
@@ -175,22 +195,52 @@ ApiResponse Router::dispatch(const RawRequest& request, std::string* route) cons
   try {
     return m.route->handler(api);
   } catch (const ApiError& e) {
-    return problem_response(e.status(), e.detail(), e.type(), path);
+    return problem_response(e.status(), e.detail(), path, e.field());
   } catch (const std::exception& e) {
     spdlog::error("route {} {} failed: {}", m.route->method, m.route->pattern, e.what());
-    return problem_response(500, "the handler failed; see the server log", kProblemInternal, path);
+    return problem_response(500, "the handler failed; see the server log", path);
   } catch (...) {
     spdlog::error("route {} {} failed with a non-standard exception", m.route->method, m.route->pattern);
-    return problem_response(500, "the handler failed; see the server log", kProblemInternal, path);
+    return problem_response(500, "the handler failed; see the server log", path);
   }
 }
 
+namespace {
+// "post_tasks_id_cancel" for POST /api/tasks/{id}/cancel: an identifier a client generator
+// can use as a function name.
+std::string operation_id(const Route& route) {
+  std::string id = lower(route.method);
+  for (const std::string& seg : route.segments) {
+    if (seg == "api") continue;
+    id += '_';
+    for (char c : seg) {
+      if (std::isalnum(static_cast<unsigned char>(c)))
+        id += c;
+      else if (c != '{' && c != '}')
+        id += '_';
+    }
+  }
+  return id;
+}
+}  // namespace
+
+nlohmann::json schema_ref(std::string_view name) {
+  return {{"$ref", "#/components/schemas/" + std::string(name)}};
+}
+
+void Router::add_schema(std::string name, nlohmann::json schema) {
+  if (!schemas_.emplace(name, std::move(schema)).second)
+    throw std::invalid_argument("schema '" + name + "' added twice");
+}
+
 nlohmann::json Router::openapi(std::string_view title, std::string_view version) const {
-  nlohmann::json paths = nlohmann::json::object();
+  using nlohmann::json;
+  json paths = json::object();
   for (const Route& route : routes_) {
-    nlohmann::json op;
+    json op;
     op["summary"] = route.doc.summary;
-    nlohmann::json params = nlohmann::json::array();
+    op["operationId"] = operation_id(route);
+    json params = json::array();
     for (const std::string& seg : route.segments) {
       if (!is_param(seg)) continue;
       params.push_back({{"name", seg.substr(1, seg.size() - 2)},
@@ -204,34 +254,62 @@ nlohmann::json Router::openapi(std::string_view title, std::string_view version)
     }
     if (!params.empty()) op["parameters"] = params;
     if (route.doc.body == BodyKind::kJson) {
-      op["requestBody"] = {{"required", true},
-                           {"content", {{"application/json", {{"schema", {{"type", "object"}}}}}}}};
+      const json schema = route.doc.request_schema.is_null() ? json::object() : route.doc.request_schema;
+      op["requestBody"] = {{"required", true}, {"content", {{"application/json", {{"schema", schema}}}}}};
     }
-    nlohmann::json responses = nlohmann::json::object();
+    json responses = json::object();
     auto responses_doc = route.doc.responses;
     if (responses_doc.empty()) responses_doc[200] = "OK";
     for (const auto& [status, description] : responses_doc) {
-      responses[std::to_string(status)] = {{"description", description}};
+      json response = {{"description", description}};
+      if (const auto it = route.doc.response_schemas.find(status); it != route.doc.response_schemas.end()) {
+        response["content"] = {{route.doc.response_type, {{"schema", it->second}}}};
+      } else if (status >= 400) {
+        response["content"] = {{"application/problem+json", {{"schema", schema_ref("Problem")}}}};
+      }
+      responses[std::to_string(status)] = response;
     }
-    responses["default"] = {
-        {"description", "an error, as RFC 9457 problem details"},
-        {"content",
-         {{"application/problem+json", {{"schema", {{"$ref", "#/components/schemas/Problem"}}}}}}}};
+    responses["default"] = {{"description", "an error, as RFC 9457 problem details"},
+                            {"content", {{"application/problem+json", {{"schema", schema_ref("Problem")}}}}}};
     op["responses"] = responses;
     paths[route.pattern][lower(route.method)] = op;
   }
-  nlohmann::json problem = {{"type", "object"},
-                            {"required", {"type", "title", "status", "detail"}},
-                            {"properties",
-                             {{"type", {{"type", "string"}}},
-                              {"title", {{"type", "string"}}},
-                              {"status", {{"type", "integer"}}},
-                              {"detail", {{"type", "string"}}},
-                              {"instance", {{"type", "string"}}}}}};
+  json types = json::array();
+  json type_names = json::array();
+  for (const ProblemTypeDoc& t : problem_types()) {
+    types.push_back(
+        {{"type", std::string(t.type)}, {"status", t.status}, {"meaning", std::string(t.meaning)}});
+    type_names.push_back(std::string(t.type));
+  }
+  json problem = {
+      {"type", "object"},
+      {"description", "RFC 9457 problem details; type follows from status (x-problem-types)"},
+      {"required", {"type", "title", "status", "detail"}},
+      {"properties",
+       {{"type", {{"type", "string"}, {"enum", type_names}}},
+        {"title", {{"type", "string"}}},
+        {"status", {{"type", "integer"}, {"minimum", 400}, {"maximum", 599}}},
+        {"detail", {{"type", "string"}}},
+        {"instance", {{"type", "string"}}},
+        {"field",
+         {{"type", "string"},
+          {"description",
+           "the full JSON path of the offending value (parcours.obstacles[2].radius) or the offending query "
+           "parameter"}}}}}};
+  json schemas = json::object();
+  for (const auto& [name, schema] : schemas_) schemas[name] = schema;
+  schemas["Problem"] = problem;
   return {{"openapi", "3.0.3"},
-          {"info", {{"title", std::string(title)}, {"version", std::string(version)}}},
+          {"info",
+           {{"title", std::string(title)},
+            {"version", std::string(version)},
+            {"description",
+             "Every path is served under /api/v1 (the versioned name) and under /api (its alias); the paths "
+             "below are given under /api. Query parameters a route does not list are refused with 400."}}},
+          {"servers", json::array({{{"url", "/"}}})},
           {"paths", paths},
-          {"components", {{"schemas", {{"Problem", problem}}}}}};
+          {"components", {{"schemas", schemas}}},
+          {"x-problem-types", types}};
 }
 
 }  // namespace cocarry::server

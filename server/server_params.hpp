@@ -47,7 +47,7 @@ struct ServerParams {
   /// Back-pressure of the carry API: tasks submitted on their own that may wait in the
   /// queue, and experiment trials that may be queued or running; beyond, 429.
   std::size_t max_queued_tasks = 64;
-  std::size_t max_experiment_trials = 200;
+  std::size_t max_experiment_trials = 1000;
   /// Token, open reads and CORS origins (access.hpp). A host beyond loopback requires a
   /// token (the command line refuses to start without one).
   AccessParams access;

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hw/robot/urdf_loader.hpp"
+#include "server/carry/carry_request.hpp"
 #include "server/install_paths.hpp"
 #include "sim/sensors/tum_writer.hpp"
 #include "sim/sensors/world_scene.hpp"
@@ -25,7 +26,17 @@ namespace cocarry::cli {
 namespace {
 
 // Loads a parcours by name or file; prints the reason and returns false on bad input.
-bool load(const std::string& name_or_path, sim::Parcours& out) {
+// generated_too: the command also takes generated[:DIFFICULTY] (experiment), which an unknown
+// name's message then lists.
+bool load(const std::string& name_or_path, sim::Parcours& out, bool generated_too = false) {
+  const std::vector<std::string> builtins = sim::builtin_parcours_names();
+  const bool builtin = std::find(builtins.begin(), builtins.end(), name_or_path) != builtins.end();
+  if (!builtin && !std::filesystem::exists(name_or_path)) {
+    // Not a name and not a file: the same words as the API's, plus the file alternative.
+    std::fprintf(stderr, "cocarry: --parcours %s: %s (or a parcours JSON file)\n", name_or_path.c_str(),
+                 server::unknown_parcours_message(name_or_path, builtins, generated_too).c_str());
+    return false;
+  }
   try {
     out = sim::load_parcours(name_or_path);
     return true;
@@ -212,7 +223,7 @@ int run_experiment_command(const ExperimentOptions& options) {
     std::fprintf(stderr, "cocarry: --table random: only with --parcours generated[:DIFFICULTY]\n");
     return 2;
   }
-  if (!spec.generated && !load(options.parcours, spec.trial.parcours)) return 2;
+  if (!spec.generated && !load(options.parcours, spec.trial.parcours, true)) return 2;
   // The parcours' table's model; other tables' (generated rooms) come from the same cache.
   spec.models = load_robot_knowledge(options.store, spec.trial);
   if (!spec.models) return 2;

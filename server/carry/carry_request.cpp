@@ -141,32 +141,48 @@ std::optional<sim::Difficulty> generated_difficulty(const json& value) {
   return d;
 }
 
-sim::Parcours resolve_parcours(const json& value, const ParcoursSource& source) {
+// A parcours error as a FieldError under `root` (the JSON path of the parcours in the
+// request): the parser names fields from "parcours".
+FieldError parcours_field_error(const sim::ParcoursError& e, const std::string& root,
+                                const std::string& prefix = "") {
+  std::string field = e.field();
+  if (field.empty()) return FieldError(root, prefix + e.what());
+  if (field == "parcours")
+    field = root;
+  else if (field.starts_with("parcours."))
+    field = root.empty() ? field.substr(9) : root + field.substr(8);
+  return FieldError(field.empty() ? "body" : field, prefix + e.reason());
+}
+
+sim::Parcours resolve_parcours(const json& value, const ParcoursSource& source, const ParcoursNames& names) {
   if (value.is_string()) {
     const std::string name = value.get<std::string>();
     const std::optional<std::string> text = source ? source(name) : std::nullopt;
-    if (!text) throw FieldError("parcours", "unknown parcours '" + name + "'");
+    if (!text)
+      throw FieldError("parcours",
+                       unknown_parcours_message(name, names ? names() : std::vector<std::string>{}));
     try {
       return sim::parse_parcours(*text, name);
     } catch (const sim::ParcoursError& e) {
-      throw FieldError("parcours", std::string("stored parcours is invalid: ") + e.what());
+      throw FieldError("parcours", "stored parcours '" + name + "' is invalid: " + e.what());
     }
   }
   if (value.is_object()) {
     try {
       return sim::parse_parcours(value.dump(), "parcours");
     } catch (const sim::ParcoursError& e) {
-      throw FieldError("parcours", e.what());
+      throw parcours_field_error(e, "parcours");
     }
   }
   throw FieldError("parcours", "must be a parcours name or a parcours object, got " + shown(value));
 }
 
 // Fields shared by tasks and experiments: parcours, seed, human, max_sim_time_s.
-void validate_common(const json& body, const ParcoursSource& source, bool reference_default, json& out) {
+void validate_common(const json& body, const ParcoursSource& source, const ParcoursNames& names,
+                     bool reference_default, json& out) {
   if (!body.contains("parcours")) throw FieldError("parcours", "required");
   const bool generated = generated_difficulty(body.at("parcours")).has_value();
-  if (!generated) resolve_parcours(body.at("parcours"), source);
+  if (!generated) resolve_parcours(body.at("parcours"), source, names);
   out["parcours"] = body.at("parcours");
   out["seed"] = integer_field(body, "seed", 1, 0, kMaxSeed);
   const json population = body.contains("population") ? body.at("population") : json("paper");
@@ -199,7 +215,17 @@ void validate_common(const json& body, const ParcoursSource& source, bool refere
 
 }  // namespace
 
-json validate_carry_request(const json& body, const ParcoursSource& parcours) {
+std::string unknown_parcours_message(const std::string& name, const std::vector<std::string>& known,
+                                     bool generated_too) {
+  std::string message = "unknown parcours '" + name + "'";
+  if (known.empty()) return message;
+  std::string list;
+  for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+  if (generated_too) list += ", generated[:easy|paper|hard]";
+  return message + "; available: " + list;
+}
+
+json validate_carry_request(const json& body, const ParcoursSource& parcours, const ParcoursNames& names) {
   if (!body.is_object()) throw FieldError("body", "must be a JSON object");
   refuse_unknown(
       body,
@@ -209,7 +235,7 @@ json validate_carry_request(const json& body, const ParcoursSource& parcours) {
   if (body.contains("type") && body.at("type") != "carry")
     throw FieldError("type", "must be \"carry\", got " + shown(body.at("type")));
   out["type"] = "carry";
-  validate_common(body, parcours, false, out);
+  validate_common(body, parcours, names, false, out);
   const json pace = body.contains("pace") ? body.at("pace") : json("fast");
   if (pace != "fast" && pace != "realtime")
     throw FieldError("pace", "must be \"realtime\" or \"fast\", got " + shown(pace));
@@ -217,17 +243,74 @@ json validate_carry_request(const json& body, const ParcoursSource& parcours) {
   return out;
 }
 
-json validate_experiment_request(const json& body, const ParcoursSource& parcours) {
+json validate_experiment_request(const json& body, const ParcoursSource& parcours,
+                                 const ParcoursNames& names) {
   if (!body.is_object()) throw FieldError("body", "must be a JSON object");
   refuse_unknown(
       body, {"parcours", "trials", "seed", "human", "max_sim_time_s", "population", "table", "reference"},
       "");
   json out = json::object();
-  validate_common(body, parcours, true, out);
+  validate_common(body, parcours, names, true, out);
   out["trials"] = integer_field(body, "trials", 10, 1, kMaxTrials);
   if (out["seed"].get<std::int64_t>() + out["trials"].get<std::int64_t>() - 1 > kMaxSeed)
     throw FieldError("seed", "seed + trials - 1 must be at most " + std::to_string(kMaxSeed));
   return out;
+}
+
+namespace {
+
+// Properties shared by tasks and experiments (validate_common).
+json common_request_properties() {
+  json human = json::object();
+  for (const auto& [name, member] : human_fields()) {
+    human[std::string(name)] = std::holds_alternative<double sim::HumanParams::*>(member)
+                                   ? json{{"type", "number"}, {"minimum", 0}, {"maximum", 1e6}}
+                                   : json{{"type", "boolean"}};
+  }
+  return {
+      {"parcours",
+       {{"description",
+         "a parcours name (built in or uploaded), generated[:easy|paper|hard], or a parcours object "
+         "(sim/parcours/README.md)"},
+        {"oneOf", json::array({{{"type", "string"}}, {{"type", "object"}}})}}},
+      {"seed", {{"type", "integer"}, {"minimum", 0}, {"maximum", kMaxSeed}, {"default", 1}}},
+      {"population", {{"type", "string"}, {"enum", {"paper", "varied"}}, {"default", "paper"}}},
+      {"table", {{"type", "string"}, {"enum", {"paper", "random"}}, {"default", "paper"}}},
+      {"reference", {{"type", "boolean"}}},
+      {"human",
+       {{"type", "object"},
+        {"description", "HumanParams overrides (population paper only)"},
+        {"properties", human},
+        {"additionalProperties", false}}},
+      {"max_sim_time_s",
+       {{"type", "number"},
+        {"minimum", kMinSimTimeS},
+        {"maximum", kMaxSimTimeS},
+        {"default", kDefaultSimTimeS}}},
+  };
+}
+
+}  // namespace
+
+json carry_request_schema() {
+  json properties = common_request_properties();
+  properties["type"] = {{"type", "string"}, {"enum", {"carry"}}, {"default", "carry"}};
+  properties["pace"] = {{"type", "string"}, {"enum", {"fast", "realtime"}}, {"default", "fast"}};
+  properties["reference"]["default"] = false;
+  return {{"type", "object"},
+          {"required", {"parcours"}},
+          {"properties", properties},
+          {"additionalProperties", false}};
+}
+
+json experiment_request_schema() {
+  json properties = common_request_properties();
+  properties["trials"] = {{"type", "integer"}, {"minimum", 1}, {"maximum", kMaxTrials}, {"default", 10}};
+  properties["reference"]["default"] = true;
+  return {{"type", "object"},
+          {"required", {"parcours"}},
+          {"properties", properties},
+          {"additionalProperties", false}};
 }
 
 json experiment_trial_request(const json& experiment, int index) {
@@ -250,17 +333,16 @@ std::string validate_parcours_upload(const std::string& name, const json& body) 
         (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
     if (!ok) throw FieldError("name", "may contain only letters, digits, '_' and '-', got '" + name + "'");
   }
-  if (!body.is_object()) throw FieldError("parcours", "must be a JSON object");
+  if (!body.is_object()) throw FieldError("body", "must be a JSON object (a parcours)");
   json named = body;
   if (named.contains("name") && named.at("name") != name)
-    throw FieldError("parcours.name",
-                     "must match the URL's name '" + name + "', got " + shown(named.at("name")));
+    throw FieldError("name", "must match the URL's name '" + name + "', got " + shown(named.at("name")));
   named["name"] = name;
   const std::string text = named.dump();
   try {
     sim::parse_parcours(text, "parcours");
   } catch (const sim::ParcoursError& e) {
-    throw FieldError("parcours", e.what());
+    throw parcours_field_error(e, "");
   }
   return text;
 }
@@ -272,7 +354,7 @@ sim::ExperimentSpec trial_spec(const json& request, const ParcoursSource& parcou
   if (const std::optional<sim::Difficulty> d = generated_difficulty(request.at("parcours")))
     spec.generated = sim::GeneratedParcoursSpec{*d, request.value("table", "paper") == "random"};
   else
-    config.parcours = resolve_parcours(request.at("parcours"), parcours);
+    config.parcours = resolve_parcours(request.at("parcours"), parcours, {});
   config.seed = request.at("seed").get<std::uint64_t>();
   apply_human(request.at("human"), config.world.human);
   config.max_sim_time_s = request.at("max_sim_time_s").get<double>();

@@ -11,6 +11,7 @@
 #include "core/task/carry_robot.hpp"
 #include "server/carry/camera_png.hpp"
 #include "server/carry/carry_request.hpp"
+#include "server/carry/carry_schemas.hpp"
 #include "server/carry/carry_service.hpp"
 #include "server/carry/dashboard_json.hpp"
 #include "server/hub.hpp"
@@ -48,7 +49,9 @@ json task_json(const TaskRecord& t) {
           {"experiment", t.experiment_id == 0 ? json(nullptr) : json(t.experiment_id)}};
 }
 
-json experiment_json(const ExperimentRecord& e, const std::vector<TaskRecord>& trials) {
+// with_trials false: the summary GET /api/experiments lists (no per-trial list).
+json experiment_json(const ExperimentRecord& e, const std::vector<TaskRecord>& trials,
+                     bool with_trials = true) {
   json table = e.result_json.empty() ? json(nullptr) : json::parse(e.result_json, nullptr, false);
   if (table.is_discarded()) table = nullptr;
   json request = json::parse(e.request_json, nullptr, false);
@@ -77,7 +80,7 @@ json experiment_json(const ExperimentRecord& e, const std::vector<TaskRecord>& t
           {"interrupted", interrupted},  // cut short by a server stop: POST .../resume runs them
           {"total", static_cast<int>(trials.size())},
           {"complete", finished == static_cast<int>(trials.size())},
-          {"trials", std::move(list)},
+          {"trials", with_trials ? std::move(list) : json(nullptr)},
           {"table", std::move(table)}};
 }
 
@@ -87,8 +90,21 @@ std::int64_t parse_id(const ApiRequest& request, std::string_view what) {
   std::int64_t id = 0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
   if (ec != std::errc() || end != text.data() + text.size() || id <= 0)
-    throw ApiError(404, "no " + std::string(what) + " with id '" + text + "'", std::string(kProblemNotFound));
+    throw ApiError(404, "no " + std::string(what) + " with id '" + text + "'");
   return id;
+}
+
+// ?state= of a list, one of `states`.
+template <std::size_t N>
+std::optional<std::string> query_state(const ApiRequest& request, const char* const (&states)[N]) {
+  const auto it = request.query.find("state");
+  if (it == request.query.end()) return std::nullopt;
+  std::string names;
+  for (const char* st : states) {
+    if (it->second == st) return it->second;
+    names += (names.empty() ? "" : ", ") + std::string(st);
+  }
+  throw FieldError("state", "must be one of " + names + ", got '" + it->second + "'");
 }
 
 int query_int(const ApiRequest& request, const std::string& name, int fallback, int min, int max) {
@@ -108,27 +124,32 @@ bool is_builtin(const std::string& name) {
   return false;
 }
 
-// Turns a FieldError into 400 problem+json with the field named in "field" and "detail",
-// a full disk into 507 and a database held by another connection past the busy timeout
-// into 503 with Retry-After (the store has already retried for 5 s).
+// Built-in parcours, then the uploaded ones (an unknown name's error lists them).
+ParcoursNames parcours_names(CarryService& service) {
+  return [&service] {
+    std::vector<std::string> names = sim::builtin_parcours_names();
+    for (std::string& n : service.store().parcours_names()) names.push_back(std::move(n));
+    return names;
+  };
+}
+
+// Turns a FieldError into 400 problem+json with the field's path in "field" (and not
+// repeated in "detail"), a full disk into 507 and a database held by another connection
+// past the busy timeout into 503 with Retry-After (the store has already retried for 5 s).
 Handler guarded(Handler handler) {
   return [handler = std::move(handler)](const ApiRequest& request) {
     try {
       return handler(request);
     } catch (const FieldError& e) {
-      json problem = problem_json(400, e.what(), kProblemBadRequest, request.path);
-      problem["field"] = e.field();
-      ApiResponse r = ApiResponse::json(400, problem);
-      r.content_type = "application/problem+json";
-      return r;
+      return problem_response(400, e.message(), request.path, e.field());
     } catch (const StoreError& e) {
       spdlog::error("carry: {} {}: {}", request.method, request.path, e.what());
       if (e.disk_full())
         return problem_response(507, "the server's disk is full: nothing was stored; reads still work",
-                                kProblemInsufficientStorage, request.path);
+                                request.path);
       if (!e.busy()) throw;
-      ApiResponse r = problem_response(503, "the database is busy (held by another process); retry later",
-                                       kProblemBusy, request.path);
+      ApiResponse r =
+          problem_response(503, "the database is busy (held by another process); retry later", request.path);
       r.headers.emplace_back("Retry-After", "5");
       return r;
     }
@@ -145,9 +166,23 @@ void add_guarded(Router& router, std::string method, std::string pattern, RouteD
 constexpr int kRetryAfterS = 10;
 
 ApiResponse too_many(const ApiRequest& request, const std::string& detail) {
-  ApiResponse r = problem_response(429, detail, kProblemTooManyRequests, request.path);
+  ApiResponse r = problem_response(429, detail, request.path);
   r.headers.emplace_back("Retry-After", std::to_string(kRetryAfterS));
   return r;
+}
+
+// 204: the resource is gone.
+ApiResponse no_content() {
+  ApiResponse r;
+  r.status = 204;
+  r.content_type.clear();
+  return r;
+}
+
+std::string ids_text(const std::vector<std::int64_t>& ids) {
+  std::string out;
+  for (std::int64_t id : ids) out += (out.empty() ? "" : ", ") + std::to_string(id);
+  return out;
 }
 
 ApiResponse png_response(std::string bytes) {
@@ -163,6 +198,7 @@ ApiResponse png_response(std::string bytes) {
 
 void add_carry_routes(Router& router, CarryService& service) {
   CarryService* s = &service;
+  add_carry_schemas(router);
 
   add_guarded(
       router, "POST", "/api/tasks",
@@ -173,15 +209,18 @@ void add_carry_routes(Router& router, CarryService& service) {
         {429, "the queue is full (Retry-After)"},
         {413, "body too large"},
         {415, "not JSON"}},
-       BodyKind::kJson},
+       BodyKind::kJson,
+       {},
+       schema_ref("CarryRequest"),
+       {{201, schema_ref("Task")}}},
       guarded([s](const ApiRequest& request) {
-        const json valid = validate_carry_request(request.body, s->parcours_source());
+        const json valid = validate_carry_request(request.body, s->parcours_source(), parcours_names(*s));
         const std::optional<TaskRecord> task = s->try_submit_task(valid);
         if (!task)
           return too_many(request, std::to_string(s->params().max_queued_tasks) +
                                        " tasks are already queued (the queue's bound); retry later");
         ApiResponse r = ApiResponse::json(201, task_json(*task));
-        r.headers.emplace_back("Location", "/api/tasks/" + std::to_string(task->id));
+        r.headers.emplace_back("Location", request.base + "/tasks/" + std::to_string(task->id));
         return r;
       }));
 
@@ -191,17 +230,12 @@ void add_carry_routes(Router& router, CarryService& service) {
        "?offset=",
        {{200, "{tasks:[...], total, limit, offset}"}, {400, "a query parameter is invalid"}},
        BodyKind::kNone,
-       {"state", "limit", "offset"}},
+       {"state", "limit", "offset"},
+       nullptr,
+       {{200, schema_ref("TaskList")}}},
       guarded([s](const ApiRequest& request) {
         TaskQuery query;
-        if (const auto it = request.query.find("state"); it != request.query.end()) {
-          bool ok = false;
-          for (const char* st : kTaskStates) ok = ok || it->second == st;
-          if (!ok)
-            throw FieldError(
-                "state", "must be queued, running, succeeded, failed or canceled, got '" + it->second + "'");
-          query.state = it->second;
-        }
+        query.state = query_state(request, kTaskStates);
         query.limit = query_int(request, "limit", 50, 1, kMaxPageLimit);
         query.offset = query_int(request, "offset", 0, 0, 1 << 30);
         json list = json::array();
@@ -215,13 +249,39 @@ void add_carry_routes(Router& router, CarryService& service) {
   add_guarded(router, "GET", "/api/tasks/{id}",
               {"One task: id, state, phase, created_at, started_at, finished_at, progress, result, error",
                {{200, "the task"}, {404, "no such task"}},
-               BodyKind::kNone},
+               BodyKind::kNone,
+               {},
+               nullptr,
+               {{200, schema_ref("Task")}}},
               [s](const ApiRequest& request) {
                 const std::int64_t id = parse_id(request, "task");
                 const auto task = s->store().task(id);
-                if (!task)
-                  throw ApiError(404, "no task with id " + std::to_string(id), std::string(kProblemNotFound));
+                if (!task) throw ApiError(404, "no task with id " + std::to_string(id));
                 return ApiResponse::json(200, task_json(*task));
+              });
+
+  add_guarded(router, "DELETE", "/api/tasks/{id}",
+              {"Delete a finished task submitted on its own (an experiment's trials go with the experiment)",
+               {{204, "deleted"},
+                {404, "no such task"},
+                {409, "the task is queued or running, or is a trial of an experiment"}},
+               BodyKind::kNone},
+              [s](const ApiRequest& request) {
+                const std::int64_t id = parse_id(request, "task");
+                std::int64_t experiment = 0;
+                switch (s->delete_task(id, &experiment)) {
+                  case CarryService::DeleteOutcome::deleted:
+                    return no_content();
+                  case CarryService::DeleteOutcome::trial_of_experiment:
+                    throw ApiError(409, "task " + std::to_string(id) + " is a trial of experiment " +
+                                            std::to_string(experiment) + "; delete the experiment");
+                  case CarryService::DeleteOutcome::unfinished:
+                    throw ApiError(409, "task " + std::to_string(id) +
+                                            " is queued or running; cancel it first (POST " + request.base +
+                                            "/tasks/" + std::to_string(id) + "/cancel)");
+                  default:
+                    throw ApiError(404, "no task with id " + std::to_string(id));
+                }
               });
 
   add_guarded(router, "POST", "/api/tasks/{id}/cancel",
@@ -229,13 +289,15 @@ void add_carry_routes(Router& router, CarryService& service) {
                {{200, "the task (state canceled, or still running while it stops)"},
                 {404, "no such task"},
                 {409, "the task has already finished"}},
-               BodyKind::kNone},
+               BodyKind::kNone,
+               {},
+               nullptr,
+               {{200, schema_ref("Task")}}},
               [s](const ApiRequest& request) {
                 const std::int64_t id = parse_id(request, "task");
                 switch (s->cancel(id)) {
                   case CarryService::CancelOutcome::not_found:
-                    throw ApiError(404, "no task with id " + std::to_string(id),
-                                   std::string(kProblemNotFound));
+                    throw ApiError(404, "no task with id " + std::to_string(id));
                   case CarryService::CancelOutcome::already_finished:
                     throw ApiError(409, "task " + std::to_string(id) + " has already finished (" +
                                             s->store().task(id).value_or(TaskRecord{}).state + ")");
@@ -255,9 +317,13 @@ void add_carry_routes(Router& router, CarryService& service) {
        {{201, "the experiment; Location names it"},
         {400, "a field is invalid (named in field)"},
         {429, "too many experiment trials in flight (Retry-After)"}},
-       BodyKind::kJson},
+       BodyKind::kJson,
+       {},
+       schema_ref("ExperimentRequest"),
+       {{201, schema_ref("Experiment")}}},
       guarded([s](const ApiRequest& request) {
-        const json valid = validate_experiment_request(request.body, s->parcours_source());
+        const json valid =
+            validate_experiment_request(request.body, s->parcours_source(), parcours_names(*s));
         const std::optional<ExperimentRecord> e = s->try_submit_experiment(valid);
         if (!e)
           return too_many(request, "its " + std::to_string(valid.at("trials").get<int>()) +
@@ -265,22 +331,95 @@ void add_carry_routes(Router& router, CarryService& service) {
                                        std::to_string(s->params().max_experiment_trials) +
                                        " experiment trials in flight (the bound); retry later");
         ApiResponse r = ApiResponse::json(201, experiment_json(*e, s->store().experiment_tasks(e->id)));
-        r.headers.emplace_back("Location", "/api/experiments/" + std::to_string(e->id));
+        r.headers.emplace_back("Location", request.base + "/experiments/" + std::to_string(e->id));
         return r;
+      }));
+
+  add_guarded(
+      router, "GET", "/api/experiments",
+      {"List experiments, newest first, as summaries (no per-trial list; GET /api/experiments/{id} has it); "
+       "?state=queued|running|succeeded|failed|canceled|interrupted, ?limit=1..500 (50), ?offset=",
+       {{200, "{experiments:[...], total, limit, offset}"}, {400, "a query parameter is invalid"}},
+       BodyKind::kNone,
+       {"state", "limit", "offset"},
+       nullptr,
+       {{200, schema_ref("ExperimentList")}}},
+      guarded([s](const ApiRequest& request) {
+        ExperimentQuery query;
+        query.state = query_state(request, kExperimentStates);
+        query.limit = query_int(request, "limit", 50, 1, kMaxPageLimit);
+        query.offset = query_int(request, "offset", 0, 0, 1 << 30);
+        json list = json::array();
+        for (const ExperimentRecord& e : s->store().experiments(query))
+          list.push_back(experiment_json(e, s->store().experiment_tasks(e.id), false));
+        return ApiResponse::json(200, {{"experiments", std::move(list)},
+                                       {"total", s->store().count_experiments(query.state)},
+                                       {"limit", query.limit},
+                                       {"offset", query.offset}});
       }));
 
   add_guarded(
       router, "GET", "/api/experiments/{id}",
       {"An experiment: its trials and Table I (per trial durations, mean, std, beside the paper's) so far",
        {{200, "the experiment"}, {404, "no such experiment"}},
-       BodyKind::kNone},
+       BodyKind::kNone,
+       {},
+       nullptr,
+       {{200, schema_ref("Experiment")}}},
       [s](const ApiRequest& request) {
         const std::int64_t id = parse_id(request, "experiment");
         const auto e = s->store().experiment(id);
-        if (!e)
-          throw ApiError(404, "no experiment with id " + std::to_string(id), std::string(kProblemNotFound));
+        if (!e) throw ApiError(404, "no experiment with id " + std::to_string(id));
         return ApiResponse::json(200, experiment_json(*e, s->store().experiment_tasks(id)));
       });
+
+  add_guarded(
+      router, "POST", "/api/experiments/{id}/cancel",
+      {"Cancel an experiment: its queued trials at once, its running ones after their robots stopped safely; "
+       "it then ends canceled (an interrupted one at once, and can no longer be resumed)",
+       {{200, "the experiment (canceled, or still running while its trials stop)"},
+        {404, "no such experiment"},
+        {409, "the experiment has already finished"}},
+       BodyKind::kNone,
+       {},
+       nullptr,
+       {{200, schema_ref("Experiment")}}},
+      [s](const ApiRequest& request) {
+        const std::int64_t id = parse_id(request, "experiment");
+        switch (s->cancel_experiment(id)) {
+          case CarryService::CancelOutcome::not_found:
+            throw ApiError(404, "no experiment with id " + std::to_string(id));
+          case CarryService::CancelOutcome::already_finished:
+            throw ApiError(409, "experiment " + std::to_string(id) + " has already finished (" +
+                                    s->store().experiment(id).value_or(ExperimentRecord{}).state + ")");
+          case CarryService::CancelOutcome::canceled:
+          case CarryService::CancelOutcome::requested:
+            break;
+        }
+        const auto e = s->store().experiment(id);
+        if (!e) throw ApiError(404, "no experiment with id " + std::to_string(id));
+        json body = experiment_json(*e, s->store().experiment_tasks(id));
+        body["cancel_requested"] = true;
+        return ApiResponse::json(200, body);
+      });
+
+  add_guarded(router, "DELETE", "/api/experiments/{id}",
+              {"Delete an experiment that is neither queued nor running, with its trials",
+               {{204, "deleted"}, {404, "no such experiment"}, {409, "the experiment is queued or running"}},
+               BodyKind::kNone},
+              [s](const ApiRequest& request) {
+                const std::int64_t id = parse_id(request, "experiment");
+                switch (s->delete_experiment(id)) {
+                  case CarryService::DeleteOutcome::deleted:
+                    return no_content();
+                  case CarryService::DeleteOutcome::unfinished:
+                    throw ApiError(409, "experiment " + std::to_string(id) +
+                                            " is queued or running; cancel it first (POST " + request.base +
+                                            "/experiments/" + std::to_string(id) + "/cancel)");
+                  default:
+                    throw ApiError(404, "no experiment with id " + std::to_string(id));
+                }
+              });
 
   add_guarded(
       router, "POST", "/api/experiments/{id}/resume",
@@ -289,13 +428,16 @@ void add_carry_routes(Router& router, CarryService& service) {
        {{200, "the experiment, running again"},
         {404, "no such experiment"},
         {409, "the experiment was not interrupted"}},
-       BodyKind::kNone},
+       BodyKind::kNone,
+       {},
+       nullptr,
+       {{200, schema_ref("Experiment")}}},
       [s](const ApiRequest& request) {
         const std::int64_t id = parse_id(request, "experiment");
         int requeued = 0;
         switch (s->resume_experiment(id, &requeued)) {
           case CarryService::ResumeOutcome::not_found:
-            throw ApiError(404, "no experiment with id " + std::to_string(id), std::string(kProblemNotFound));
+            throw ApiError(404, "no experiment with id " + std::to_string(id));
           case CarryService::ResumeOutcome::not_interrupted:
             throw ApiError(409, "experiment " + std::to_string(id) + " was not interrupted (" +
                                     s->store().experiment(id).value_or(ExperimentRecord{}).state + ")");
@@ -311,7 +453,10 @@ void add_carry_routes(Router& router, CarryService& service) {
       router, "GET", "/api/parcours",
       {"The parcours: built-in ones and those stored with PUT",
        {{200, "{parcours:[{name, builtin, description}]}"}},
-       BodyKind::kNone},
+       BodyKind::kNone,
+       {},
+       nullptr,
+       {{200, schema_ref("ParcoursList")}}},
       [s](const ApiRequest&) {
         json list = json::array();
         for (const std::string& name : sim::builtin_parcours_names()) {
@@ -330,12 +475,14 @@ void add_carry_routes(Router& router, CarryService& service) {
   add_guarded(router, "GET", "/api/parcours/{name}",
               {"One parcours as JSON (schema in sim/parcours/README.md)",
                {{200, "the parcours"}, {404, "no such parcours"}},
-               BodyKind::kNone},
+               BodyKind::kNone,
+               {},
+               nullptr,
+               {{200, schema_ref("Parcours")}}},
               [s](const ApiRequest& request) {
                 const std::string& name = request.params.at("name");
                 const auto text = s->parcours_source()(name);
-                if (!text)
-                  throw ApiError(404, "no parcours named '" + name + "'", std::string(kProblemNotFound));
+                if (!text) throw ApiError(404, unknown_parcours_message(name, parcours_names(*s)(), false));
                 ApiResponse r;
                 r.body = *text;
                 return r;
@@ -348,7 +495,10 @@ void add_carry_routes(Router& router, CarryService& service) {
         {200, "replaced"},
         {400, "invalid parcours (the field is named)"},
         {409, "a built-in parcours has this name"}},
-       BodyKind::kJson},
+       BodyKind::kJson,
+       {},
+       schema_ref("Parcours"),
+       {{201, schema_ref("ParcoursStored")}, {200, schema_ref("ParcoursStored")}}},
       guarded([s](const ApiRequest& request) {
         const std::string& name = request.params.at("name");
         if (is_builtin(name))
@@ -357,14 +507,39 @@ void add_carry_routes(Router& router, CarryService& service) {
         const bool existed = s->store().parcours(name).has_value();
         s->store().put_parcours(name, text);
         ApiResponse r = ApiResponse::json(existed ? 200 : 201, {{"name", name}, {"builtin", false}});
-        r.headers.emplace_back("Location", "/api/parcours/" + name);
+        r.headers.emplace_back("Location", request.base + "/parcours/" + name);
         return r;
       }));
+
+  add_guarded(router, "DELETE", "/api/parcours/{name}",
+              {"Delete an uploaded parcours; built-in ones and those a queued or running task uses stay",
+               {{204, "deleted"},
+                {404, "no such parcours"},
+                {409, "the parcours is built in, or a queued or running task uses it"}},
+               BodyKind::kNone},
+              [s](const ApiRequest& request) {
+                const std::string& name = request.params.at("name");
+                std::vector<std::int64_t> users;
+                switch (s->delete_parcours(name, &users)) {
+                  case CarryService::DeleteOutcome::deleted:
+                    return no_content();
+                  case CarryService::DeleteOutcome::builtin:
+                    throw ApiError(409, "parcours '" + name + "' is built in and cannot be deleted");
+                  case CarryService::DeleteOutcome::in_use:
+                    throw ApiError(409, "parcours '" + name + "' is used by queued or running task(s) " +
+                                            ids_text(users) + "; cancel them or wait until they finish");
+                  default:
+                    throw ApiError(404, unknown_parcours_message(name, parcours_names(*s)(), false));
+                }
+              });
 
   add_guarded(router, "GET", "/api/telemetry",
               {"The live robot's latest telemetry snapshot (as on the WebSocket topic telemetry)",
                {{200, "the snapshot"}},
-               BodyKind::kNone},
+               BodyKind::kNone,
+               {},
+               nullptr,
+               {{200, schema_ref("Telemetry")}}},
               [s](const ApiRequest&) {
                 ApiResponse r;
                 r.body = s->latest_telemetry();
@@ -382,12 +557,20 @@ void add_carry_routes(Router& router, CarryService& service) {
   add_guarded(router, "GET", "/api/camera/rgb.png",
               {"The live robot's latest colour image (PNG)",
                {{200, "image/png"}, {503, "no frame yet"}},
-               BodyKind::kNone},
+               BodyKind::kNone,
+               {},
+               nullptr,
+               {{200, schema_ref("Png")}},
+               "image/png"},
               camera(false));
   add_guarded(router, "GET", "/api/camera/depth.png",
               {"The live robot's latest depth image, colour-mapped, invalid pixels black (PNG)",
                {{200, "image/png"}, {503, "no frame yet"}},
-               BodyKind::kNone},
+               BodyKind::kNone,
+               {},
+               nullptr,
+               {{200, schema_ref("Png")}},
+               "image/png"},
               camera(true));
 
   add_guarded(
@@ -396,7 +579,9 @@ void add_carry_routes(Router& router, CarryService& service) {
        "?map=scene (the live robot's latest frame, camera frame)",
        {{200, "{levels:[{resolution_m, surfels:[...]}]}"}, {400, "bad map"}, {503, "not available yet"}},
        BodyKind::kNone,
-       {"map"}},
+       {"map"},
+       nullptr,
+       {{200, schema_ref("Surfels")}}},
       guarded([s](const ApiRequest& request) {
         const auto it = request.query.find("map");
         const std::string map = it == request.query.end() ? "model" : it->second;
@@ -427,7 +612,10 @@ void add_carry_routes(Router& router, CarryService& service) {
          "{tracked, lost, matched, scene_surfels, log_likelihood, T_camera_model, levels:[{resolution_m, "
          "pairs}]}; tracked false (and no levels) while the robot is not tracking the table"},
         {503, "no frame yet, or the model is still being learned"}},
-       BodyKind::kNone},
+       BodyKind::kNone,
+       {},
+       nullptr,
+       {{200, schema_ref("SurfelAssociations")}}},
       [s](const ApiRequest&) {
         if (!s->model_surfels_json())
           throw ApiError(503, "the table model is still being learned; retry in a moment");
@@ -452,14 +640,20 @@ void add_carry_routes(Router& router, CarryService& service) {
        "nominal|recovery|stop, holds_table, terminal, in display order), grasp stages, lift levels and "
        "events, control statuses, task states",
        {{200, "{carry_phases:[...], grasp_stages, lift_levels, lift_events, control_statuses, task_states}"}},
-       BodyKind::kNone},
+       BodyKind::kNone,
+       {},
+       nullptr,
+       {{200, schema_ref("ApiSchema")}}},
       [schema = schema_json()](const ApiRequest&) { return ApiResponse::json(200, schema); });
 
   add_guarded(router, "GET", "/api/robot",
               {"What the dashboard draws: base footprint and drive positions, arm joint and task dimension "
                "names, table size and legs, human radius, the follower's dead range and the lift thresholds",
                {{200, "the description"}},
-               BodyKind::kNone},
+               BodyKind::kNone,
+               {},
+               nullptr,
+               {{200, schema_ref("RobotDescription")}}},
               [description = robot_description_json(service.robot_description(), CarryRobotParams{})](
                   const ApiRequest&) { return ApiResponse::json(200, description); });
 }

@@ -304,6 +304,73 @@ CarryService::CancelOutcome CarryService::cancel(std::int64_t id) {
   return CancelOutcome::canceled;
 }
 
+CarryService::CancelOutcome CarryService::cancel_experiment(std::int64_t id) {
+  std::vector<std::int64_t> canceled;
+  bool running = false;
+  {
+    std::lock_guard lock(mutex_);
+    const auto experiment = store_.experiment(id);
+    if (!experiment) return CancelOutcome::not_found;
+    if (experiment->state == "interrupted") {
+      store_.finish_experiment(id, "canceled", experiment->result_json);
+      return CancelOutcome::canceled;
+    }
+    if (is_finished_state(experiment->state)) return CancelOutcome::already_finished;
+    for (const TaskRecord& t : store_.experiment_tasks(id)) {
+      if (auto it = running_.find(t.id); it != running_.end()) {
+        it->second->store(true);
+        running = true;
+      } else if (t.state == "queued" && store_.finish_task(t.id, "canceled", "", "canceled by the user")) {
+        std::erase(fast_queue_, t.id);
+        std::erase(live_queue_, t.id);
+        canceled.push_back(t.id);
+      }
+    }
+    wake_.notify_all();
+  }
+  for (std::int64_t t : canceled) publish_task(t, "canceled", "");
+  // Ends the experiment when nothing of it runs any more; a running trial's end does it
+  // otherwise.
+  experiment_trial_finished(id);
+  return running ? CancelOutcome::requested : CancelOutcome::canceled;
+}
+
+CarryService::DeleteOutcome CarryService::delete_task(std::int64_t id, std::int64_t* experiment_id) {
+  std::lock_guard lock(mutex_);  // against a resume requeueing it
+  const auto task = store_.task(id);
+  if (!task) return DeleteOutcome::not_found;
+  if (task->experiment_id != 0) {
+    if (experiment_id != nullptr) *experiment_id = task->experiment_id;
+    return DeleteOutcome::trial_of_experiment;
+  }
+  if (!is_finished_state(task->state) || running_.contains(id) || !store_.delete_task(id))
+    return DeleteOutcome::unfinished;
+  return DeleteOutcome::deleted;
+}
+
+CarryService::DeleteOutcome CarryService::delete_experiment(std::int64_t id) {
+  std::lock_guard lock(mutex_);
+  const auto experiment = store_.experiment(id);
+  if (!experiment) return DeleteOutcome::not_found;
+  if (experiment_results_.contains(id) || !store_.delete_experiment(id)) return DeleteOutcome::unfinished;
+  return DeleteOutcome::deleted;
+}
+
+CarryService::DeleteOutcome CarryService::delete_parcours(const std::string& name,
+                                                          std::vector<std::int64_t>* users) {
+  for (const std::string& builtin : sim::builtin_parcours_names())
+    if (builtin == name) return DeleteOutcome::builtin;
+  // Under the lock that submissions take, so that no task naming it is queued meanwhile.
+  std::lock_guard lock(mutex_);
+  if (!store_.parcours(name)) return DeleteOutcome::not_found;
+  std::vector<std::int64_t> using_it = store_.unfinished_tasks_using_parcours(name);
+  if (!using_it.empty()) {
+    if (users != nullptr) *users = std::move(using_it);
+    return DeleteOutcome::in_use;
+  }
+  return store_.delete_parcours(name) ? DeleteOutcome::deleted : DeleteOutcome::not_found;
+}
+
 std::string CarryService::latest_telemetry() const {
   std::lock_guard lock(telemetry_mutex_);
   return telemetry_;

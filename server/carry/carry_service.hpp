@@ -55,10 +55,10 @@ struct CarryServiceParams {
   bool warm_up_model = true;        // load or learn the table model at start (GET /api/surfels?map=model)
   // Back-pressure (try_submit_*): tasks submitted on their own that may wait in the queue,
   // and experiment trials that may be queued or running at once. A fast trial takes
-  // 10-60 s of a core, so 64 queued tasks are minutes of work; 200 trials are two of the
-  // largest experiments.
+  // 10-60 s of a core, so 64 queued tasks are minutes of work; 1000 trials are the largest
+  // experiment (kMaxTrials: the CLI's and the API's range), hours of a machine's work.
   std::size_t max_queued_tasks = 64;
-  std::size_t max_experiment_trials = 200;
+  std::size_t max_experiment_trials = 1000;
 };
 
 // Publishes a message on a hub topic ("telemetry", "task"); must not block.
@@ -118,6 +118,21 @@ class CarryService {
   // A queued task is canceled at once; a running one is asked to stop (the robot stops
   // safely, then the task ends canceled).
   CancelOutcome cancel(std::int64_t id);
+
+  // Cancels an experiment's queued trials at once and asks its running ones to stop; once
+  // they have, the experiment ends canceled (at once when none was running). An
+  // interrupted experiment (nothing of it runs) becomes canceled, so it can no longer be
+  // resumed. already_finished for a succeeded, failed or canceled experiment.
+  CancelOutcome cancel_experiment(std::int64_t id);
+
+  enum class DeleteOutcome { deleted, not_found, unfinished, trial_of_experiment, builtin, in_use };
+  // A finished task submitted on its own (a trial goes with its experiment: trial_of_experiment,
+  // `experiment_id` set).
+  DeleteOutcome delete_task(std::int64_t id, std::int64_t* experiment_id = nullptr);
+  // An experiment with none of its trials queued or running, with its trials.
+  DeleteOutcome delete_experiment(std::int64_t id);
+  // An uploaded parcours that no queued or running task names (`users` gets those that do).
+  DeleteOutcome delete_parcours(const std::string& name, std::vector<std::int64_t>* users = nullptr);
 
   // The latest telemetry JSON text of the live robot (idle snapshot when it has no task).
   std::string latest_telemetry() const;

@@ -350,6 +350,79 @@ void Store::update_experiment_result(std::int64_t id, const std::string& result_
   s.bind(1, id).bind(2, result_json).step();
 }
 
+std::vector<ExperimentRecord> Store::experiments(const ExperimentQuery& query) {
+  std::lock_guard lock(impl_->mutex);
+  std::string sql = "SELECT id, state, request, result, created_at, finished_at FROM experiments";
+  if (query.state) sql += " WHERE state = ?3";
+  sql += " ORDER BY id DESC LIMIT ?1 OFFSET ?2";
+  Statement s(impl_->db, sql.c_str());
+  s.bind(1, static_cast<std::int64_t>(query.limit)).bind(2, static_cast<std::int64_t>(query.offset));
+  if (query.state) s.bind(3, *query.state);
+  std::vector<ExperimentRecord> out;
+  while (s.step()) out.push_back(read_experiment(s));
+  return out;
+}
+
+std::int64_t Store::count_experiments(const std::optional<std::string>& state) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, state ? "SELECT COUNT(*) FROM experiments WHERE state = ?1"
+                               : "SELECT COUNT(*) FROM experiments");
+  if (state) s.bind(1, *state);
+  s.step();
+  return s.integer(0);
+}
+
+bool Store::delete_task(std::int64_t id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db,
+              "DELETE FROM tasks WHERE id = ?1 AND experiment_id = 0 AND state NOT IN ('queued', 'running')");
+  s.bind(1, id).step();
+  return sqlite3_changes(impl_->db) > 0;
+}
+
+bool Store::delete_experiment(std::int64_t id) {
+  std::lock_guard lock(impl_->mutex);
+  impl_->exec("BEGIN IMMEDIATE");
+  try {
+    Statement check(
+        impl_->db,
+        "SELECT (SELECT COUNT(*) FROM experiments WHERE id = ?1 AND state NOT IN ('queued', "
+        "'running')), (SELECT COUNT(*) FROM tasks WHERE experiment_id = ?1 AND state IN ('queued', "
+        "'running'))");
+    check.bind(1, id).step();
+    const bool deletable = check.integer(0) == 1 && check.integer(1) == 0;
+    if (deletable) {
+      Statement(impl_->db, "DELETE FROM tasks WHERE experiment_id = ?1").bind(1, id).step();
+      Statement(impl_->db, "DELETE FROM experiments WHERE id = ?1").bind(1, id).step();
+    }
+    impl_->exec("COMMIT");
+    return deletable;
+  } catch (...) {
+    sqlite3_exec(impl_->db, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+}
+
+std::vector<std::int64_t> Store::unfinished_tasks_using_parcours(const std::string& name) {
+  std::lock_guard lock(impl_->mutex);
+  // A request names a stored parcours by a JSON string; an inline one is an object.
+  Statement s(
+      impl_->db,
+      "SELECT id FROM tasks WHERE state IN ('queued', 'running') AND json_type(request, '$.parcours') "
+      "= 'text' AND json_extract(request, '$.parcours') = ?1 ORDER BY id");
+  s.bind(1, name);
+  std::vector<std::int64_t> out;
+  while (s.step()) out.push_back(s.integer(0));
+  return out;
+}
+
+bool Store::delete_parcours(const std::string& name) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, "DELETE FROM parcours WHERE name = ?1");
+  s.bind(1, name).step();
+  return sqlite3_changes(impl_->db) > 0;
+}
+
 void Store::put_parcours(const std::string& name, const std::string& json_text) {
   std::lock_guard lock(impl_->mutex);
   Statement s(impl_->db,

@@ -34,6 +34,11 @@ class StoreError : public std::runtime_error {
   int code_;
 };
 
+// An experiment's states: those of a task, plus "interrupted" (a server stop cut it short;
+// POST /api/experiments/{id}/resume runs it on).
+inline constexpr const char* kExperimentStates[] = {"queued", "running",  "succeeded",
+                                                    "failed", "canceled", "interrupted"};
+
 struct TaskRecord {
   std::int64_t id = 0;
   std::string type;                                 // "carry"
@@ -55,11 +60,13 @@ struct ExperimentRecord {
   std::string created_at, finished_at;
 };
 
+// A page of a list, newest first (tasks and experiments alike).
 struct TaskQuery {
   std::optional<std::string> state;  // filter
   int limit = 50;
   int offset = 0;
 };
+using ExperimentQuery = TaskQuery;
 
 class Store {
  public:
@@ -107,11 +114,24 @@ class Store {
   bool requeue_experiment(std::int64_t id);
   // Stores the partial result (Table I so far) of an experiment that is still running.
   void update_experiment_result(std::int64_t id, const std::string& result_json);
+  std::vector<ExperimentRecord> experiments(const ExperimentQuery& query);  // newest first
+  std::int64_t count_experiments(const std::optional<std::string>& state);
+
+  // Deletes a finished task (not queued or running); false when there is no such finished
+  // task. An experiment's trial is deleted only with its experiment.
+  bool delete_task(std::int64_t id);
+  // Deletes an experiment that is neither queued nor running, with its trials, in one
+  // transaction; false (nothing deleted) when it is unknown, queued or running or has a
+  // trial that is.
+  bool delete_experiment(std::int64_t id);
+  // Queued or running tasks whose request names the stored parcours `name`, oldest first.
+  std::vector<std::int64_t> unfinished_tasks_using_parcours(const std::string& name);
 
   // User parcours (PUT /api/parcours/{name}): the validated JSON text by name.
   void put_parcours(const std::string& name, const std::string& json_text);
   std::optional<std::string> parcours(const std::string& name);
-  std::vector<std::string> parcours_names();  // sorted
+  std::vector<std::string> parcours_names();      // sorted
+  bool delete_parcours(const std::string& name);  // false when none is stored under `name`
 
  private:
   struct Impl;

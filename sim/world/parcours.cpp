@@ -13,9 +13,7 @@ namespace {
 
 using Json = nlohmann::json;
 
-[[noreturn]] void fail(const std::string& path, const std::string& what) {
-  throw ParcoursError(path + ": " + what);
-}
+[[noreturn]] void fail(const std::string& path, const std::string& what) { throw ParcoursError(path, what); }
 
 std::string show(const Json& j) {
   std::string s = j.dump();

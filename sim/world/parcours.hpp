@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "sim/world/table_description.hpp"
@@ -22,6 +23,16 @@ namespace cocarry::sim {
 class ParcoursError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+  // An error of one value: what() is "field: reason"; field is its JSON path
+  // ("parcours.obstacles[2].radius_m").
+  ParcoursError(std::string field, std::string reason)
+      : std::runtime_error(field + ": " + reason), field_(std::move(field)), reason_(std::move(reason)) {}
+  const std::string& field() const { return field_; }    // empty when no one value is at fault
+  const std::string& reason() const { return reason_; }  // what() without the field
+
+ private:
+  std::string field_;
+  std::string reason_;
 };
 
 // Planar pose on the floor: position in metres, yaw in radians (counter-clockwise).

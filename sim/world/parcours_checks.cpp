@@ -15,7 +15,7 @@ namespace cocarry::sim {
 namespace {
 
 [[noreturn]] void reject(const std::string& field, const std::string& what) {
-  throw ParcoursError(field + ": " + what);
+  throw ParcoursError(field, what);
 }
 
 std::string metres(double v) {

@@ -17,3 +17,15 @@ set_tests_properties(readme_walkthrough PROPERTIES LABELS "integration;readme" T
 add_test(NAME install_relocated
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${COCARRY_SOURCE_DIR})
 set_tests_properties(install_relocated PROPERTIES LABELS integration TIMEOUT 900)
+
+# Every route's answers validated against the OpenAPI document's schemas, with Ajv (a
+# devDependency of web/, installed by deploy/setup.sh).
+find_program(COCARRY_NODE node)
+if(COCARRY_NODE)
+  add_test(NAME openapi_responses
+    COMMAND ${COCARRY_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/openapi_responses.mjs
+            --cocarry $<TARGET_FILE:cocarry> --web ${COCARRY_SOURCE_DIR}/web)
+  set_tests_properties(openapi_responses PROPERTIES LABELS "integration;openapi" TIMEOUT 600)
+else()
+  message(WARNING "node not found (deploy/setup.sh installs it): openapi_responses is not registered")
+endif()

@@ -56,6 +56,10 @@ expect '^\{"id":2,"state":"canceled"'                            # ... canceled
 expect '^409$'                                                   # ... a second cancel
 expect '^\{"id":1,"state":"succeeded","finished":3,"total":3'    # the experiment
 expect '^\{"trials":3,"successes":3,"columns":\['                 # ... its Table I
+expect '^\{"total":2,"ids":\[2,1\]\}$'                           # experiments listed, newest first
+expect '^\{"id":2,"cancel_requested":true\}$'                      # the second one canceled
+expect '^\{"id":2,"state":"canceled","trials":\["canceled","canceled","canceled","canceled"\]\}$'
+expect '^204$'                                                   # ... and deleted
 # Nothing left running: a clean shutdown.
 kill -TERM "$pid"
 wait "$pid" || fail "the server exited with status $? on SIGTERM"

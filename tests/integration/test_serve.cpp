@@ -447,7 +447,7 @@ TEST_F(ServeTest, OpenApiDocumentsRoutesThatAnswer) {
       EXPECT_NE(answer.status(), 405);
       // A route may answer 404 for a missing resource, never "no such route".
       if (answer.status() == 404) {
-        EXPECT_NE(answer.json().value("type", ""), "/problems/no-route");
+        EXPECT_FALSE(answer.json().value("detail", "").starts_with("no API route")) << answer.res.body();
       }
     }
   }

@@ -1,12 +1,14 @@
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "server/api.hpp"
 #include "server/url.hpp"
 
 using namespace cocarry::server;
 
 TEST(Problem, HasTheRfc9457Members) {
-  const auto j = problem_json(404, "no such task 7", kProblemNotFound, "/api/tasks/7");
+  const auto j = problem_json(404, "no such task 7", "/api/tasks/7");
   EXPECT_EQ(j.at("type"), "/problems/not-found");
   EXPECT_EQ(j.at("title"), "Not Found");
   EXPECT_EQ(j.at("status"), 404);
@@ -14,17 +16,39 @@ TEST(Problem, HasTheRfc9457Members) {
   EXPECT_EQ(j.at("instance"), "/api/tasks/7");
 }
 
-TEST(Problem, DefaultTypeFollowsStatusAndInstanceIsOptional) {
-  EXPECT_EQ(problem_json(413, "x").at("type"), kProblemBodyTooLarge);
+TEST(Problem, TypeFollowsStatusAndInstanceAndFieldAreOptional) {
+  EXPECT_EQ(problem_json(400, "x").at("type"), "/problems/validation");
+  EXPECT_EQ(problem_json(404, "x").at("type"), "/problems/not-found");
+  EXPECT_EQ(problem_json(409, "x").at("type"), "/problems/conflict");
+  EXPECT_EQ(problem_json(413, "x").at("type"), "/problems/payload-too-large");
   EXPECT_EQ(problem_json(415, "x").at("type"), kProblemUnsupportedMediaType);
-  EXPECT_EQ(problem_json(503, "x").at("type"), kProblemInternal);
+  EXPECT_EQ(problem_json(429, "x").at("type"), "/problems/too-many-requests");
+  EXPECT_EQ(problem_json(500, "x").at("type"), "/problems/internal");
+  EXPECT_EQ(problem_json(503, "x").at("type"), "/problems/unavailable");
+  EXPECT_EQ(problem_json(507, "x").at("type"), "/problems/insufficient-storage");
+  EXPECT_EQ(problem_json(502, "x").at("type"), "/problems/internal");
   EXPECT_EQ(problem_json(418, "x").at("type"), "about:blank");
   EXPECT_EQ(problem_json(418, "x").at("title"), "Unknown");
   EXPECT_FALSE(problem_json(400, "x").contains("instance"));
+  EXPECT_FALSE(problem_json(400, "x").contains("field"));
+  EXPECT_EQ(problem_json(400, "x", "/api/tasks", "seed").at("field"), "seed");
+}
+
+TEST(Problem, EveryTypeHasOneStatusAndADescription) {
+  std::set<std::string_view> types;
+  std::set<int> statuses;
+  for (const ProblemTypeDoc& t : problem_types()) {
+    EXPECT_TRUE(types.insert(t.type).second) << t.type;
+    EXPECT_TRUE(statuses.insert(t.status).second) << t.status;
+    EXPECT_TRUE(t.type.starts_with("/problems/")) << t.type;
+    EXPECT_FALSE(t.meaning.empty()) << t.type;
+    EXPECT_EQ(problem_type(t.status), t.type);
+    EXPECT_NE(status_reason(t.status), "Unknown") << t.status;
+  }
 }
 
 TEST(Problem, ResponseIsProblemJsonAndSurvivesInvalidUtf8) {
-  const ApiResponse r = problem_response(400, "bad \xff byte", {}, "/a\xfe");
+  const ApiResponse r = problem_response(400, "bad \xff byte", "/a\xfe");
   EXPECT_EQ(r.status, 400);
   EXPECT_EQ(r.content_type, "application/problem+json");
   const auto j = nlohmann::json::parse(r.body);

@@ -99,6 +99,12 @@ TEST(Cli, ErrorsAreOneLineWithTheReason) {
       {{"generate-parcours", "--seed", "1", "--difficulty", "extreme"}, "expected easy, paper or hard"},
       {{"generate-parcours", "--seed", "1", "--table", "huge"}, "expected paper or random"},
       {{"generate-parcours", "--seed", "1", "--out", ""}, "bad value for --out"},
+      // The API's ranges (server/trial_limits.hpp): seeds 0..4294967295, trials 1..1000.
+      {{"run", "--parcours", "parcours1", "--seed", "4294967296"}, "[0, 4294967295]"},
+      {{"generate-parcours", "--seed", "4294967296"}, "[0, 4294967295]"},
+      {{"experiment", "--parcours", "parcours1", "--trials", "1001"}, "[1, 1000]"},
+      {{"experiment", "--parcours", "parcours1", "--trials", "3", "--seed", "4294967294"},
+       "--seed + --trials - 1 must be at most 4294967295"},
   };
   for (const auto& c : cases) {
     std::string joined;

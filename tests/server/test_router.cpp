@@ -24,7 +24,7 @@ class RouterTest : public ::testing::Test {
   void SetUp() override {
     router_.add("GET", "/api/tasks", {"list", {}, BodyKind::kNone, {"state"}}, reply("list"));
     router_.add("POST", "/api/tasks", {"create", {{201, "created"}}, BodyKind::kJson}, reply("create"));
-    router_.add("GET", "/api/tasks/{id}", doc("%s"), reply("get"));
+    router_.add("GET", "/api/tasks/{id}", {"get", {}, BodyKind::kNone, {"verbose", "name"}}, reply("get"));
     router_.add("GET", "/api/tasks/stats", doc("%s"), reply("stats"));
     router_.add("POST", "/api/tasks/{id}/cancel", doc("%s"), reply("cancel"));
     router_.add("PUT", "/api/parcours/{name}", {"put", {}, BodyKind::kJson}, reply("put"));
@@ -77,7 +77,7 @@ TEST_F(RouterTest, DispatchUnknownPathIs404Problem) {
   EXPECT_EQ(r.status, 404);
   EXPECT_EQ(r.content_type, "application/problem+json");
   const auto j = json_of(r);
-  EXPECT_EQ(j.at("type"), kProblemNoRoute);
+  EXPECT_EQ(j.at("type"), "/problems/not-found");
   EXPECT_EQ(j.at("status"), 404);
   EXPECT_EQ(j.at("instance"), "/api/nothing");
 }
@@ -122,7 +122,7 @@ TEST_F(RouterTest, DispatchRejectsMalformedJsonWith400) {
     SCOPED_TRACE(body);
     const ApiResponse r = router_.dispatch({"POST", "/api/tasks", "application/json", body});
     EXPECT_EQ(r.status, 400);
-    EXPECT_EQ(json_of(r).at("type"), kProblemMalformedJson);
+    EXPECT_EQ(json_of(r).at("type"), "/problems/validation");
   }
 }
 
@@ -131,11 +131,11 @@ TEST_F(RouterTest, DispatchRefusesDeepNestingAndHugeNumbersWith400) {
   deep += std::string(100000, ']');
   ApiResponse r = router_.dispatch({"POST", "/api/tasks", "application/json", deep});
   EXPECT_EQ(r.status, 400);
-  EXPECT_EQ(json_of(r).at("type"), kProblemJsonTooDeep);
+  EXPECT_EQ(json_of(r).at("type"), kProblemValidation);
   EXPECT_NE(json_of(r).at("detail").get<std::string>().find("64"), std::string::npos);
   r = router_.dispatch({"POST", "/api/tasks", "application/json", R"({"seed":1e400})"});
   EXPECT_EQ(r.status, 400);
-  EXPECT_EQ(json_of(r).at("type"), kProblemNumberOutOfRange);
+  EXPECT_EQ(json_of(r).at("type"), kProblemValidation);
   Router shallow(2);
   shallow.add("POST", "/api/x", {"x", {}, BodyKind::kJson}, reply("x"));
   EXPECT_EQ(shallow.dispatch({"POST", "/api/x", "application/json", "[[1]]"}).status, 200);
@@ -160,13 +160,64 @@ TEST_F(RouterTest, NonStandardExceptionsBecome500) {
   r.add("GET", "/api/odd", doc("odd"), [](const ApiRequest&) -> ApiResponse { throw 42; });
   const ApiResponse res = r.dispatch({"GET", "/api/odd", "", ""});
   EXPECT_EQ(res.status, 500);
-  EXPECT_EQ(json_of(res).at("type"), kProblemInternal);
+  EXPECT_EQ(json_of(res).at("type"), "/problems/internal");
 }
 
 TEST_F(RouterTest, DispatchRejectsMalformedQueryWith400) {
   const ApiResponse r = get("/api/tasks?x=%zz");
   EXPECT_EQ(r.status, 400);
-  EXPECT_EQ(json_of(r).at("type"), kProblemBadRequest);
+  EXPECT_EQ(json_of(r).at("type"), kProblemValidation);
+}
+
+TEST_F(RouterTest, UnknownQueryParametersAreRefusedNamingTheParameter) {
+  for (const char* target : {"/api/tasks?stat=queued", "/api/tasks?state=queued&limt=5", "/api/tasks/7?x",
+                             "/api/v1/tasks/stats?verbose=1"}) {
+    SCOPED_TRACE(target);
+    const ApiResponse r = get(target);
+    EXPECT_EQ(r.status, 400);
+    EXPECT_EQ(r.content_type, "application/problem+json");
+    const auto j = json_of(r);
+    EXPECT_EQ(j.at("type"), "/problems/validation");
+    const std::string field = j.at("field");
+    EXPECT_TRUE(field == "stat" || field == "limt" || field == "x" || field == "verbose") << field;
+    EXPECT_NE(j.at("detail").get<std::string>().find("'" + field + "'"), std::string::npos) << j.dump();
+  }
+  // The detail says what the route takes.
+  EXPECT_NE(json_of(get("/api/tasks?stat=1")).at("detail").get<std::string>().find("takes state"),
+            std::string::npos);
+  EXPECT_NE(json_of(get("/api/tasks/stats?a=1")).at("detail").get<std::string>().find("takes none"),
+            std::string::npos);
+  // Declared ones pass; the unknown check runs before the handler (which would answer 200).
+  EXPECT_EQ(get("/api/tasks?state=queued").status, 200);
+  EXPECT_EQ(get("/api/tasks/stats").status, 200);
+}
+
+TEST_F(RouterTest, VersionedPrefixRoutesLikeTheAlias) {
+  auto r = get("/api/v1/tasks/7?verbose=1");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(json_of(r).at("tag"), "get");
+  EXPECT_EQ(json_of(r).at("params").at("id"), "7");
+  std::string route;
+  r = router_.dispatch({"POST", "/api/v1/tasks/3/cancel", "", ""}, &route);
+  EXPECT_EQ(json_of(r).at("tag"), "cancel");
+  EXPECT_EQ(route, "/api/tasks/{id}/cancel");  // one route, one metrics label
+  // The handler sees the prefix the request came by (for Location headers).
+  Router base_router;
+  base_router.add("GET", "/api/b", doc("b"), [](const ApiRequest& q) {
+    return ApiResponse::json(200, {{"base", q.base}});
+  });
+  EXPECT_EQ(json_of(base_router.dispatch({"GET", "/api/v1/b", "", ""})).at("base"), "/api/v1");
+  EXPECT_EQ(json_of(base_router.dispatch({"GET", "/api/b", "", ""})).at("base"), "/api");
+  // Errors name the path as sent.
+  r = get("/api/v1/nothing");
+  EXPECT_EQ(r.status, 404);
+  EXPECT_EQ(json_of(r).at("instance"), "/api/v1/nothing");
+  EXPECT_EQ(get("/api/v1").status, 404);
+  EXPECT_EQ(get("/api/v1x/tasks").status, 404);
+  EXPECT_EQ(get("/api/v2/tasks").status, 404);
+  EXPECT_EQ(unversioned_api_path("/api/v1/tasks"), "/api/tasks");
+  EXPECT_FALSE(unversioned_api_path("/api/tasks"));
+  EXPECT_FALSE(unversioned_api_path("/api/v10/tasks"));
 }
 
 TEST_F(RouterTest, HandlerErrorsBecomeProblems) {
@@ -174,6 +225,12 @@ TEST_F(RouterTest, HandlerErrorsBecomeProblems) {
   EXPECT_EQ(r.status, 404);
   EXPECT_EQ(json_of(r).at("detail"), "no thing 9");
   EXPECT_EQ(json_of(r).at("type"), kProblemNotFound);
+  EXPECT_FALSE(json_of(r).contains("field"));
+  router_.add("GET", "/api/field", doc("f"),
+              [](const ApiRequest&) -> ApiResponse { throw ApiError(400, "must be > 0", "a.b[2].c"); });
+  r = get("/api/field");
+  EXPECT_EQ(json_of(r).at("field"), "a.b[2].c");
+  EXPECT_EQ(json_of(r).at("detail"), "must be > 0");
   r = get("/api/fail");
   EXPECT_EQ(r.status, 500);
   EXPECT_EQ(r.content_type, "application/problem+json");
@@ -218,6 +275,45 @@ TEST_F(RouterTest, OpenApiListsEveryRoute) {
   ASSERT_EQ(list.at("parameters").size(), 1u);
   EXPECT_EQ(list.at("parameters")[0].at("name"), "state");
   EXPECT_EQ(list.at("parameters")[0].at("in"), "query");
+}
+
+TEST(RouterOpenApi, CarriesSchemasOperationIdsAndProblemTypes) {
+  Router r;
+  r.add_schema("Thing", {{"type", "object"}, {"required", {"id"}}});
+  EXPECT_THROW(r.add_schema("Thing", {}), std::invalid_argument);
+  r.add("POST", "/api/things/{id}/poke",
+        {"poke",
+         {{201, "poked"}, {409, "busy"}},
+         BodyKind::kJson,
+         {},
+         {{"type", "object"}},
+         {{201, schema_ref("Thing")}}},
+        reply("poke"));
+  r.add("GET", "/api/things/{id}/image.png",
+        {"image", {{200, "png"}}, BodyKind::kNone, {}, nullptr, {{200, schema_ref("Png")}}, "image/png"},
+        reply("png"));
+  const auto doc = r.openapi("t", "1");
+  const auto& op = doc.at("paths").at("/api/things/{id}/poke").at("post");
+  EXPECT_EQ(op.at("operationId"), "post_things_id_poke");
+  EXPECT_EQ(op.at("requestBody").at("content").at("application/json").at("schema"),
+            nlohmann::json({{"type", "object"}}));
+  EXPECT_EQ(op.at("responses").at("201").at("content").at("application/json").at("schema").at("$ref"),
+            "#/components/schemas/Thing");
+  // A documented error without a schema of its own is a Problem.
+  EXPECT_EQ(op.at("responses").at("409").at("content").at("application/problem+json").at("schema").at("$ref"),
+            "#/components/schemas/Problem");
+  EXPECT_TRUE(doc.at("paths")
+                  .at("/api/things/{id}/image.png")
+                  .at("get")
+                  .at("responses")
+                  .at("200")
+                  .at("content")
+                  .contains("image/png"));
+  EXPECT_EQ(doc.at("components").at("schemas").at("Thing").at("required"), nlohmann::json({"id"}));
+  const auto& types = doc.at("x-problem-types");
+  ASSERT_EQ(types.size(), problem_types().size());
+  EXPECT_EQ(doc.at("components").at("schemas").at("Problem").at("properties").at("type").at("enum").size(),
+            types.size());
 }
 
 TEST(JsonMediaType, Recognises) {

@@ -101,7 +101,8 @@ export class TaskPanel {
       this.setCurrent(task);
       this.scheduleHistory();
     } catch (e) {
-      this.message("carry", e.problem && e.problem.field ? `${e.message}` : `could not start: ${e.message}`, true);
+      // A problem's detail does not repeat its field (the full JSON path of the bad value).
+      this.message("carry", e.problem && e.problem.field ? `${e.problem.field}: ${e.message}` : `could not start: ${e.message}`, true);
     } finally {
       this.els.start.disabled = false;
     }

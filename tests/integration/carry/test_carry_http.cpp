@@ -2,6 +2,8 @@
 // API over HTTP only. Trials are kept short with the request field max_sim_time_s.
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <boost/beast/websocket.hpp>
 
 #include "tests/integration/carry/carry_http.hpp"
@@ -149,6 +151,76 @@ TEST_F(CarryHttpTest, ThreeTrialExperiment) {
   EXPECT_EQ(e.at("table").at("seeds"), json::array({5, 6, 7}));
 }
 
+// GET /api/experiments, POST /api/experiments/{id}/cancel, DELETE /api/experiments/{id}
+// and DELETE /api/tasks/{id} on the real binary, under both prefixes.
+TEST_F(CarryHttpTest, ListCancelAndDeleteExperiments) {
+  const Reply first = request(port(), "POST", "/api/v1/experiments",
+                              R"({"parcours":"parcours1","trials":2,"seed":3,"max_sim_time_s":1000})");
+  ASSERT_EQ(first.status, 201) << first.body;
+  const std::string id = std::to_string(first.json().at("id").get<int>());
+  EXPECT_EQ(first.location, "/api/v1/experiments/" + id);
+  const json listed = request(port(), "GET", "/api/experiments?limit=5&offset=0").json();
+  EXPECT_EQ(listed.at("total"), 1);
+  EXPECT_EQ(listed.at("limit"), 5);
+  ASSERT_EQ(listed.at("experiments").size(), 1u);
+  EXPECT_EQ(listed.at("experiments")[0].at("id"), first.json().at("id"));
+
+  const Reply busy = request(port(), "DELETE", "/api/experiments/" + id);
+  EXPECT_EQ(busy.status, 409) << busy.body;
+  EXPECT_EQ(busy.json().at("type"), "/problems/conflict");
+  const Reply cancel = request(port(), "POST", "/api/experiments/" + id + "/cancel");
+  ASSERT_EQ(cancel.status, 200) << cancel.body;
+  json e;
+  const auto until = Clock::now() + std::chrono::seconds(30);
+  do {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    e = request(port(), "GET", "/api/experiments/" + id).json();
+  } while (e.at("state") != "canceled" && Clock::now() < until);
+  EXPECT_EQ(e.at("state"), "canceled") << e.dump();
+  for (const json& t : e.at("trials")) EXPECT_EQ(t.at("state"), "canceled") << e.dump();
+  EXPECT_EQ(request(port(), "POST", "/api/experiments/" + id + "/cancel").status, 409);
+  EXPECT_EQ(request(port(), "GET", "/api/v1/experiments?state=canceled").json().at("total"), 1);
+
+  const Reply gone = request(port(), "DELETE", "/api/v1/experiments/" + id);
+  EXPECT_EQ(gone.status, 204) << gone.body;
+  EXPECT_EQ(request(port(), "GET", "/api/experiments/" + id).status, 404);
+  for (const json& t : e.at("trials"))
+    EXPECT_EQ(request(port(), "GET", "/api/tasks/" + std::to_string(t.at("id").get<int>())).status, 404);
+  EXPECT_EQ(request(port(), "GET", "/api/experiments").json().at("total"), 0);
+
+  // A task on its own: 409 while it runs, 204 once finished.
+  const std::int64_t task =
+      submit({{"parcours", "parcours1"}, {"pace", "realtime"}, {"max_sim_time_s", 1000}});
+  const std::string task_path = "/api/tasks/" + std::to_string(task);
+  ASSERT_EQ(wait_not(task, "queued").at("state"), "running");
+  EXPECT_EQ(request(port(), "DELETE", task_path).status, 409);
+  EXPECT_EQ(request(port(), "POST", task_path + "/cancel").status, 200);
+  EXPECT_EQ(wait_not(task, "running").at("state"), "canceled");
+  EXPECT_EQ(request(port(), "DELETE", "/api/v1" + task_path.substr(4)).status, 204);
+  EXPECT_EQ(request(port(), "GET", task_path).status, 404);
+  EXPECT_EQ(request(port(), "GET", "/api/tasks").json().at("total"), 0);
+}
+
+// DELETE /api/parcours/{name}: uploaded ones only, not while a queued or running task uses it.
+TEST_F(CarryHttpTest, DeleteAnUploadedParcours) {
+  const json p = request(port(), "GET", "/api/parcours/parcours1").json();
+  json copy = p;
+  copy.erase("name");
+  ASSERT_EQ(request(port(), "PUT", "/api/parcours/hall", copy.dump()).status, 201);
+  const std::int64_t user = submit({{"parcours", "hall"}, {"pace", "realtime"}, {"max_sim_time_s", 1000}});
+  ASSERT_EQ(wait_not(user, "queued").at("state"), "running");
+  const Reply in_use = request(port(), "DELETE", "/api/parcours/hall");
+  EXPECT_EQ(in_use.status, 409) << in_use.body;
+  EXPECT_NE(in_use.json().at("detail").get<std::string>().find(std::to_string(user)), std::string::npos);
+  EXPECT_EQ(request(port(), "POST", "/api/tasks/" + std::to_string(user) + "/cancel").status, 200);
+  EXPECT_EQ(wait_not(user, "running").at("state"), "canceled");
+  EXPECT_EQ(request(port(), "DELETE", "/api/parcours/hall").status, 204);
+  const Reply gone = request(port(), "GET", "/api/parcours/hall");
+  EXPECT_EQ(gone.status, 404);
+  EXPECT_EQ(gone.json().at("detail"), "unknown parcours 'hall'; available: parcours1, parcours2");
+  EXPECT_EQ(request(port(), "DELETE", "/api/parcours/parcours2").status, 409);
+}
+
 TEST_F(CarryHttpTest, HistorySurvivesRestart) {
   const std::int64_t id = submit({{"parcours", "parcours1"}, {"max_sim_time_s", 2}});
   wait_not(id, "queued");
@@ -204,7 +276,16 @@ TEST_F(CarryHttpTest, BadRequestsNameTheFieldAndChangeNothing) {
       {"POST", "/api/tasks", R"({"parcours":"parcours1","human":{"speed_scale":"x"}})", 400,
        "human.speed_scale"},
       {"POST", "/api/tasks", R"({"parcours":{"name":"x"}})", 400, "parcours"},
-      {"POST", "/api/experiments", R"({"parcours":"parcours1","trials":1000})", 400, "trials"},
+      {"POST", "/api/experiments", R"({"parcours":"parcours1","trials":1001})", 400, "trials"},
+      {"POST", "/api/experiments", R"({"parcours":"parcours1","trials":3,"seed":4294967294})", 400, "seed"},
+      {"GET", "/api/tasks?limt=5", "", 400, "limt"},
+      {"GET", "/api/v1/experiments?sort=id", "", 400, "sort"},
+      {"GET", "/api/health?x=1", "", 400, "x"},
+      {"DELETE", "/api/tasks/77", "", 404, ""},
+      {"DELETE", "/api/experiments/3", "", 404, ""},
+      {"POST", "/api/experiments/3/cancel", "", 404, ""},
+      {"DELETE", "/api/parcours/nowhere", "", 404, ""},
+      {"DELETE", "/api/parcours/parcours1", "", 409, ""},
       {"GET", "/api/tasks/77", "", 404, ""},
       {"GET", "/api/tasks/x7", "", 404, ""},
       {"POST", "/api/tasks/77/cancel", "", 404, ""},
@@ -216,10 +297,15 @@ TEST_F(CarryHttpTest, BadRequestsNameTheFieldAndChangeNothing) {
     EXPECT_EQ(r.status, c.status) << c.method << " " << c.target << " " << c.body.substr(0, 80) << " -> "
                                   << r.body;
     EXPECT_EQ(r.content_type, "application/problem+json") << c.target;
+    const json p = r.json();
+    const std::map<int, std::string> types = {{400, "/problems/validation"},
+                                              {404, "/problems/not-found"},
+                                              {409, "/problems/conflict"},
+                                              {413, "/problems/payload-too-large"}};
+    EXPECT_EQ(p.value("type", ""), types.at(c.status)) << r.body;
     if (*c.field) {
-      const json p = r.json();
       EXPECT_EQ(p.value("field", ""), c.field) << r.body;
-      EXPECT_NE(p.at("detail").get<std::string>().find(c.field), std::string::npos) << r.body;
+      EXPECT_FALSE(p.at("detail").get<std::string>().starts_with(std::string(c.field) + ":")) << r.body;
     }
   }
   EXPECT_EQ(request(port(), "GET", "/api/tasks").json().at("total"), before);

@@ -142,13 +142,13 @@ TEST_F(HardeningTest, EveryCrashClassOnEveryRouteIsRefusedAndTheServerLives) {
 TEST_F(HardeningTest, ProblemsNameTheLimit) {
   Reply r = request(port(), "POST", "/api/echo", repeat("[", 65) + repeat("]", 65));
   EXPECT_EQ(r.status, 400);
-  EXPECT_EQ(r.json().at("type"), "/problems/json-too-deep");
+  EXPECT_EQ(r.json().at("type"), "/problems/validation");
   EXPECT_NE(r.json().at("detail").get<std::string>().find("64"), std::string::npos) << r.body;
   // 64 levels are allowed.
   EXPECT_EQ(request(port(), "POST", "/api/echo", repeat("[", 64) + repeat("]", 64)).status, 200);
   r = request(port(), "POST", "/api/echo", R"({"x":1e400})");
   EXPECT_EQ(r.status, 400);
-  EXPECT_EQ(r.json().at("type"), "/problems/number-out-of-range");
+  EXPECT_EQ(r.json().at("type"), "/problems/validation");
   EXPECT_NE(r.json().at("detail").get<std::string>().find("1e400"), std::string::npos) << r.body;
   r = request(port(), "GET", "/api/tasks?state=%ff%fe");
   EXPECT_EQ(r.status, 400);
@@ -165,7 +165,9 @@ TEST_F(HardeningTest, OversizedParcoursIsRefusedBeforeAnyWork) {
   EXPECT_NE(put.body.find("limit of 1000"), std::string::npos) << put.body;
   const Reply task = request(port(), "POST", "/api/tasks", R"({"parcours":)" + big + "}");
   EXPECT_EQ(task.status, 400) << task.body.substr(0, 300);
-  EXPECT_EQ(task.json().at("field"), "parcours");
+  // The full path of the offending value.
+  EXPECT_TRUE(task.json().at("field").get<std::string>().starts_with("parcours.walls["))
+      << task.body.substr(0, 300);
   EXPECT_EQ(request(port(), "GET", "/api/parcours/big").status, 404);
   EXPECT_EQ(request(port(), "GET", "/api/tasks").json().at("total"), 0);
   // At the limit it is accepted.

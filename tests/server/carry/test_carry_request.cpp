@@ -83,9 +83,26 @@ TEST(CarryRequest, InlineParcoursErrorsNameTheInnerField) {
     validate_carry_request({{"parcours", parcours}}, builtins);
     FAIL() << "accepted a negative obstacle radius";
   } catch (const FieldError& e) {
-    EXPECT_EQ(e.field(), "parcours");
-    EXPECT_NE(std::string(e.what()).find("radius"), std::string::npos) << e.what();
+    // The full JSON path, and a message that does not repeat it.
+    EXPECT_EQ(e.field(), "parcours.obstacles[0].radius");
+    EXPECT_EQ(e.message().find("parcours"), std::string::npos) << e.message();
+    EXPECT_NE(e.message().find("-1"), std::string::npos) << e.message();
   }
+}
+
+TEST(CarryRequest, UnknownParcoursListsTheKnownOnes) {
+  const ParcoursNames names = [] { return std::vector<std::string>{"parcours1", "parcours2", "mine"}; };
+  try {
+    validate_experiment_request({{"parcours", "parcours3"}}, builtins, names);
+    FAIL() << "accepted an unknown parcours";
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.field(), "parcours");
+    EXPECT_EQ(
+        e.message(),
+        "unknown parcours 'parcours3'; available: parcours1, parcours2, mine, generated[:easy|paper|hard]");
+  }
+  EXPECT_EQ(unknown_parcours_message("x", {"a"}, false), "unknown parcours 'x'; available: a");
+  EXPECT_EQ(unknown_parcours_message("x", {}), "unknown parcours 'x'");
 }
 
 TEST(CarryRequest, TrialConfigCarriesTheRequest) {
@@ -119,7 +136,8 @@ TEST(CarryRequest, PopulationsGeneratedParcoursAndTables) {
   };
   EXPECT_EQ(field({{"parcours", "generated:medium"}}), "parcours");
   EXPECT_EQ(field({{"parcours", "parcours1"}, {"population", "tall"}}), "population");
-  EXPECT_EQ(field({{"parcours", "parcours1"}, {"table", "random"}}), "table") << "random tables need a generated room";
+  EXPECT_EQ(field({{"parcours", "parcours1"}, {"table", "random"}}), "table")
+      << "random tables need a generated room";
   EXPECT_EQ(field({{"parcours", "generated"}, {"table", "round"}}), "table");
   EXPECT_EQ(field({{"parcours", "generated"}, {"reference", 1}}), "reference");
   EXPECT_EQ(field({{"parcours", "parcours1"}, {"population", "varied"}, {"human", {{"speed_scale", 0.8}}}}),
@@ -134,8 +152,8 @@ TEST(CarryRequest, PopulationsGeneratedParcoursAndTables) {
   EXPECT_EQ(spec.population, sim::Population::varied);
   EXPECT_EQ(spec.trial.seed, 9u);
   // An experiment passes them on to every trial, and runs the reference by default.
-  const json e = validate_experiment_request({{"parcours", "generated"}, {"population", "varied"}, {"trials", 3}},
-                                             builtins);
+  const json e = validate_experiment_request(
+      {{"parcours", "generated"}, {"population", "varied"}, {"trials", 3}}, builtins);
   EXPECT_EQ(e.at("reference"), true);
   const json trial = experiment_trial_request(e, 2);
   EXPECT_EQ(trial.at("population"), "varied");
@@ -154,7 +172,7 @@ TEST(ExperimentRequest, RangesAndTrialSeeds) {
     }
   };
   EXPECT_EQ(field({{"parcours", "parcours1"}, {"trials", 0}}), "trials");
-  EXPECT_EQ(field({{"parcours", "parcours1"}, {"trials", 101}}), "trials");
+  EXPECT_EQ(field({{"parcours", "parcours1"}, {"trials", 1001}}), "trials");  // kMaxTrials, as the CLI
   EXPECT_EQ(field({{"parcours", "parcours1"}, {"trials", 2.5}}), "trials");
   EXPECT_EQ(field({{"parcours", "parcours1"}, {"pace", "fast"}}), "pace");  // experiments are always fast
   EXPECT_EQ(field({{"parcours", "parcours1"}, {"trials", 3}, {"seed", 4294967294ll}}), "seed");
@@ -184,11 +202,14 @@ TEST(ParcoursUpload, NameAndContentAreValidated) {
   EXPECT_EQ(field(std::string(65, 'a'), p), "name");
   json other = p;
   other["name"] = "other";
-  EXPECT_EQ(field("mine", other), "parcours.name");
+  EXPECT_EQ(field("mine", other), "name");  // paths are in the body, which is the parcours
   json broken = p;
   broken["route"] = "north";
-  EXPECT_EQ(field("mine", broken), "parcours");
-  EXPECT_EQ(field("mine", json::array()), "parcours");
+  EXPECT_EQ(field("mine", broken), "route");
+  json deep = p;
+  deep["obstacles"][0]["radius"] = "big";
+  EXPECT_EQ(field("mine", deep), "obstacles[0].radius");
+  EXPECT_EQ(field("mine", json::array()), "body");
 }
 
 }  // namespace

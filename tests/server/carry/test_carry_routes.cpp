@@ -116,7 +116,7 @@ TEST_F(CarryRoutesTest, BadRequestsNameTheFieldAndChangeNothing) {
   };
   const std::vector<Case> corpus = {
       {"POST", "/api/tasks", R"({"parcours":"nowhere"})", "parcours", 400},
-      {"POST", "/api/tasks", json{{"parcours", parcours}}.dump(), "parcours", 400},
+      {"POST", "/api/tasks", json{{"parcours", parcours}}.dump(), "parcours.obstacles[0].radius", 400},
       {"POST", "/api/tasks", R"({"parcours":"parcours1","seed":-1})", "seed", 400},
       {"POST", "/api/tasks", R"({"parcours":"parcours1","seed":2.5})", "seed", 400},
       {"POST", "/api/tasks", R"({"parcours":"parcours1","seed":99999999999999})", "seed", 400},
@@ -129,7 +129,7 @@ TEST_F(CarryRoutesTest, BadRequestsNameTheFieldAndChangeNothing) {
       {"POST", "/api/tasks", R"([1,2])", "body", 400},
       {"POST", "/api/tasks", R"({"parcours":)", "", 400},
       {"POST", "/api/experiments", R"({"parcours":"parcours1","trials":0})", "trials", 400},
-      {"POST", "/api/experiments", R"({"parcours":"parcours1","trials":101})", "trials", 400},
+      {"POST", "/api/experiments", R"({"parcours":"parcours1","trials":1001})", "trials", 400},
       {"POST", "/api/experiments", R"({"parcours":"parcours1","trials":"3"})", "trials", 400},
       {"POST", "/api/experiments", R"({"parcours":"atlantis","trials":3})", "parcours", 400},
       {"GET", "/api/tasks?state=lost", "", "state", 400},
@@ -138,7 +138,17 @@ TEST_F(CarryRoutesTest, BadRequestsNameTheFieldAndChangeNothing) {
       {"GET", "/api/surfels?map=kitchen", "", "map", 400},
       {"PUT", "/api/parcours/bad%20name", json::parse(sim::builtin_parcours_json("parcours2")).dump(), "name",
        400},
-      {"PUT", "/api/parcours/mine", json{{"route", "north"}}.dump(), "parcours", 400},
+      {"PUT", "/api/parcours/mine", json{{"route", "north"}}.dump(), "", 400},
+      {"GET", "/api/tasks?stat=queued", "", "stat", 400},
+      {"GET", "/api/experiments?state=lost", "", "state", 400},
+      {"GET", "/api/experiments?page=2", "", "page", 400},
+      {"GET", "/api/parcours?verbose", "", "verbose", 400},
+      {"POST", "/api/tasks?dry_run=1", kShortCarry, "dry_run", 400},
+      {"DELETE", "/api/tasks/999", "", "", 404},
+      {"DELETE", "/api/experiments/999", "", "", 404},
+      {"POST", "/api/experiments/999/cancel", "", "", 404},
+      {"DELETE", "/api/parcours/atlantis", "", "", 404},
+      {"DELETE", "/api/parcours/parcours1", "", "", 409},
       {"PUT", "/api/parcours/parcours1", json::parse(sim::builtin_parcours_json("parcours2")).dump(), "",
        409},
       {"GET", "/api/tasks/999", "", "", 404},
@@ -155,9 +165,11 @@ TEST_F(CarryRoutesTest, BadRequestsNameTheFieldAndChangeNothing) {
     EXPECT_EQ(r.content_type, "application/problem+json") << c.target;
     const json problem = json::parse(r.body);
     EXPECT_EQ(problem.at("status"), c.status);
+    EXPECT_EQ(problem.at("type"), problem_type(c.status)) << r.body;
     if (!c.field.empty()) {
       EXPECT_EQ(problem.value("field", ""), c.field) << r.body;
-      EXPECT_NE(problem.at("detail").get<std::string>().find(c.field), std::string::npos) << r.body;
+      // The field is named once, in "field"; detail does not repeat it as a prefix.
+      EXPECT_FALSE(problem.at("detail").get<std::string>().starts_with(c.field + ":")) << r.body;
     }
   }
   EXPECT_EQ(task_count(), before);
@@ -201,11 +213,139 @@ TEST_F(CarryRoutesTest, ExperimentResource) {
   EXPECT_TRUE(done.at("table").contains("columns"));
 }
 
+TEST_F(CarryRoutesTest, UnknownParcoursListsTheAvailableOnes) {
+  json p = json::parse(sim::builtin_parcours_json("parcours2"));
+  p.erase("name");
+  ASSERT_EQ(call("PUT", "/api/parcours/hall", p.dump()).status, 201);
+  for (const char* target : {"/api/parcours/atlantis"}) {
+    const json problem = call_json("GET", target);
+    EXPECT_EQ(problem.at("detail"), "unknown parcours 'atlantis'; available: parcours1, parcours2, hall");
+  }
+  const json problem = call_json("POST", "/api/tasks", R"({"parcours":"atlantis"})");
+  EXPECT_EQ(problem.at("field"), "parcours");
+  EXPECT_EQ(
+      problem.at("detail"),
+      "unknown parcours 'atlantis'; available: parcours1, parcours2, hall, generated[:easy|paper|hard]");
+}
+
+TEST_F(CarryRoutesTest, ExperimentListFilterAndPage) {
+  for (int seed : {1, 2, 3})
+    ASSERT_EQ(
+        call("POST", "/api/experiments",
+             json{{"parcours", "parcours1"}, {"trials", 1}, {"seed", seed}, {"max_sim_time_s", 1}}.dump())
+            .status,
+        201);
+  ASSERT_TRUE(service_->wait_idle(60));
+  const json all = call_json("GET", "/api/experiments");
+  EXPECT_EQ(all.at("total"), 3);
+  EXPECT_EQ(all.at("limit"), 50);
+  EXPECT_EQ(all.at("offset"), 0);
+  ASSERT_EQ(all.at("experiments").size(), 3u);
+  EXPECT_EQ(all["experiments"][0].at("request").at("seed"), 3);  // newest first
+  EXPECT_TRUE(all["experiments"][0].at("trials").is_null());     // a summary
+  EXPECT_EQ(all["experiments"][0].at("total"), 1);
+  const json page = call_json("GET", "/api/experiments?limit=1&offset=2");
+  ASSERT_EQ(page.at("experiments").size(), 1u);
+  EXPECT_EQ(page["experiments"][0].at("request").at("seed"), 1);
+  EXPECT_EQ(page.at("total"), 3);
+  EXPECT_EQ(call_json("GET", "/api/experiments?state=succeeded").at("total"), 3);
+  EXPECT_EQ(call_json("GET", "/api/experiments?state=running").at("experiments").size(), 0u);
+  // The same under /api/v1.
+  EXPECT_EQ(call_json("GET", "/api/v1/experiments?limit=2").at("experiments").size(), 2u);
+}
+
+TEST_F(CarryRoutesTest, CancelAndDeleteAnExperiment) {
+  // One worker: the first trial runs, the other two wait.
+  const ApiResponse r = call("POST", "/api/v1/experiments",
+                             R"({"parcours":"parcours1","trials":3,"seed":4,"max_sim_time_s":60})");
+  ASSERT_EQ(r.status, 201) << r.body;
+  const std::string id = std::to_string(json::parse(r.body).at("id").get<int>());
+  bool location = false;
+  for (const auto& [k, v] : r.headers)
+    location = location || (k == "Location" && v == "/api/v1/experiments/" + id);
+  EXPECT_TRUE(location) << "Location follows the prefix the request came by";
+  const json trials = json::parse(r.body).at("trials");
+  ASSERT_EQ(trials.size(), 3u);
+  // A running or queued experiment is not deleted, nor its trials on their own.
+  const ApiResponse busy = call("DELETE", "/api/experiments/" + id);
+  EXPECT_EQ(busy.status, 409) << busy.body;
+  EXPECT_EQ(json::parse(busy.body).at("type"), "/problems/conflict");
+  EXPECT_EQ(call("DELETE", "/api/tasks/" + std::to_string(trials[0].at("id").get<int>())).status, 409);
+
+  const ApiResponse canceled = call("POST", "/api/experiments/" + id + "/cancel");
+  ASSERT_EQ(canceled.status, 200) << canceled.body;
+  EXPECT_TRUE(json::parse(canceled.body).at("cancel_requested").get<bool>());
+  ASSERT_TRUE(service_->wait_idle(60));
+  const json e = call_json("GET", "/api/experiments/" + id);
+  EXPECT_EQ(e.at("state"), "canceled") << e.dump();
+  for (const json& t : e.at("trials")) EXPECT_EQ(t.at("state"), "canceled") << e.dump();
+  const ApiResponse again = call("POST", "/api/experiments/" + id + "/cancel");
+  EXPECT_EQ(again.status, 409) << again.body;
+  EXPECT_NE(json::parse(again.body).at("detail").get<std::string>().find("canceled"), std::string::npos);
+
+  // A trial goes with its experiment, not on its own.
+  const ApiResponse trial = call("DELETE", "/api/tasks/" + std::to_string(trials[1].at("id").get<int>()));
+  EXPECT_EQ(trial.status, 409);
+  EXPECT_NE(json::parse(trial.body).at("detail").get<std::string>().find("experiment " + id),
+            std::string::npos);
+  const ApiResponse gone = call("DELETE", "/api/experiments/" + id);
+  EXPECT_EQ(gone.status, 204) << gone.body;
+  EXPECT_TRUE(gone.body.empty());
+  EXPECT_EQ(call("GET", "/api/experiments/" + id).status, 404);
+  for (const json& t : trials)
+    EXPECT_EQ(call("GET", "/api/tasks/" + std::to_string(t.at("id").get<int>())).status, 404);
+  EXPECT_EQ(call("DELETE", "/api/experiments/" + id).status, 404);
+  EXPECT_EQ(task_count(), 0);
+}
+
+TEST_F(CarryRoutesTest, DeleteAFinishedTask) {
+  const json t = call_json("POST", "/api/tasks", kShortCarry);
+  const std::string id = std::to_string(t.at("id").get<int>());
+  // Queued or running: 409, and it stays.
+  const ApiResponse early = call("DELETE", "/api/tasks/" + id);
+  if (early.status != 204) {
+    EXPECT_EQ(early.status, 409) << early.body;
+    EXPECT_EQ(call("GET", "/api/tasks/" + id).status, 200);
+  }
+  ASSERT_TRUE(service_->wait_idle(60));
+  EXPECT_EQ(call("DELETE", "/api/v1/tasks/" + id).status, 204);
+  EXPECT_EQ(call("GET", "/api/tasks/" + id).status, 404);
+  EXPECT_EQ(call("DELETE", "/api/tasks/" + id).status, 404);
+  EXPECT_EQ(task_count(), 0);
+}
+
+TEST_F(CarryRoutesTest, DeleteAnUploadedParcoursUnlessInUse) {
+  json p = json::parse(sim::builtin_parcours_json("parcours1"));
+  p.erase("name");
+  ASSERT_EQ(call("PUT", "/api/parcours/hall", p.dump()).status, 201);
+  // One worker: the first task runs, the second (on the parcours) waits.
+  ASSERT_EQ(call("POST", "/api/tasks", R"({"parcours":"parcours1","max_sim_time_s":30})").status, 201);
+  const json user = call_json("POST", "/api/tasks", R"({"parcours":"hall","max_sim_time_s":30})");
+  const ApiResponse in_use = call("DELETE", "/api/parcours/hall");
+  EXPECT_EQ(in_use.status, 409) << in_use.body;
+  EXPECT_NE(
+      json::parse(in_use.body).at("detail").get<std::string>().find(std::to_string(user.at("id").get<int>())),
+      std::string::npos)
+      << in_use.body;
+  EXPECT_EQ(call("GET", "/api/parcours/hall").status, 200);
+  for (const json& t : call_json("GET", "/api/tasks").at("tasks"))
+    call("POST", "/api/tasks/" + std::to_string(t.at("id").get<int>()) + "/cancel");
+  ASSERT_TRUE(service_->wait_idle(60));
+  EXPECT_EQ(call("DELETE", "/api/parcours/hall").status, 204);
+  EXPECT_EQ(call("GET", "/api/parcours/hall").status, 404);
+  EXPECT_EQ(call_json("GET", "/api/parcours").at("parcours").size(), 2u);
+  const ApiResponse builtin = call("DELETE", "/api/parcours/parcours2");
+  EXPECT_EQ(builtin.status, 409);
+  EXPECT_NE(json::parse(builtin.body).at("detail").get<std::string>().find("built in"), std::string::npos);
+}
+
 TEST_F(CarryRoutesTest, LiveEndpointsAnswerBeforeAnyRealtimeTask) {
   const json telemetry = call_json("GET", "/api/telemetry");
   EXPECT_EQ(telemetry.at("topic"), "telemetry");
   EXPECT_TRUE(telemetry.at("idle").get<bool>());
-  EXPECT_EQ(call("GET", "/api/camera/rgb.png").status, 503);
+  const ApiResponse no_frame = call("GET", "/api/camera/rgb.png");
+  EXPECT_EQ(no_frame.status, 503);
+  EXPECT_EQ(json::parse(no_frame.body).at("type"), "/problems/unavailable");  // not an internal error
   EXPECT_EQ(call("GET", "/api/camera/depth.png").status, 503);
   EXPECT_EQ(call("GET", "/api/surfels?map=scene").status, 503);
   EXPECT_EQ(call("GET", "/api/surfels").status, 503);  // the model is not warmed up in this fixture
@@ -254,6 +394,11 @@ TEST_F(CarryRoutesTest, OpenApiListsEveryCarryRoute) {
                                                                      {"/api/tasks/{id}/cancel", "post"},
                                                                      {"/api/experiments", "post"},
                                                                      {"/api/experiments/{id}", "get"},
+                                                                     {"/api/experiments", "get"},
+                                                                     {"/api/experiments/{id}/cancel", "post"},
+                                                                     {"/api/experiments/{id}", "delete"},
+                                                                     {"/api/tasks/{id}", "delete"},
+                                                                     {"/api/parcours/{name}", "delete"},
                                                                      {"/api/parcours", "get"},
                                                                      {"/api/parcours/{name}", "get"},
                                                                      {"/api/parcours/{name}", "put"},
