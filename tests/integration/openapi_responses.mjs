@@ -161,6 +161,9 @@ async function main() {
   try {
     doc = await (await fetch(base + "/api/openapi.json")).json();
     ajv.addSchema(doc, "openapi.json");
+    // The schemas are not vacuous: a task without its members, or with a bad state, fails.
+    const taskSchema = ajv.compile({ $ref: "openapi.json#/components/schemas/Task" });
+    if (taskSchema({}) || taskSchema({ id: 1, type: "carry", state: "lost" })) fail("the Task schema accepts a non-task");
     const operations = Object.entries(doc.paths).flatMap(([p, ops]) => Object.keys(ops).map((m) => `${m.toUpperCase()} ${p}`));
     log(`${operations.length} operations in the document`);
 

@@ -275,7 +275,7 @@ TEST_F(CarryHttpTest, BadRequestsNameTheFieldAndChangeNothing) {
       {"POST", "/api/tasks", R"({"parcours":"parcours1","pace":"warp"})", 400, "pace"},
       {"POST", "/api/tasks", R"({"parcours":"parcours1","human":{"speed_scale":"x"}})", 400,
        "human.speed_scale"},
-      {"POST", "/api/tasks", R"({"parcours":{"name":"x"}})", 400, "parcours"},
+      {"POST", "/api/tasks", R"({"parcours":{"name":"x"}})", 400, "parcours.waypoints"},  // the full path
       {"POST", "/api/experiments", R"({"parcours":"parcours1","trials":1001})", 400, "trials"},
       {"POST", "/api/experiments", R"({"parcours":"parcours1","trials":3,"seed":4294967294})", 400, "seed"},
       {"GET", "/api/tasks?limt=5", "", 400, "limt"},

@@ -223,7 +223,8 @@ TEST_F(HardeningLargeBodyTest, HundredThousandWallsUnderABigBodyLimitAre400ByThe
   const std::string body = hundred_thousand_walls();
   const Reply r = request(port(), "PUT", "/api/parcours/walls", body);
   EXPECT_EQ(r.status, 400) << r.body.substr(0, 200);
-  EXPECT_NE(r.body.find("parcours.walls"), std::string::npos) << r.body.substr(0, 300);
+  // The path in the body, which is the parcours.
+  EXPECT_EQ(r.json().value("field", ""), "walls") << r.body.substr(0, 300);
   EXPECT_NE(r.body.find("limit of 1000"), std::string::npos) << r.body.substr(0, 300);
 }
 
