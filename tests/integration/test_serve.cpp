@@ -613,4 +613,27 @@ TEST(Serve, TableModelIsLearnedOnRequestAndABadStoredOneIsAnError) {
   fs::remove_all(dir);
 }
 
+// An unknown parcours on the command line is refused as over HTTP: one line listing the
+// available ones (generated too where the command takes it), exit 2, nothing created.
+TEST(Serve, UnknownParcoursOnTheCommandLineListsTheAvailableOnes) {
+  const auto dir = make_temp_dir("parcours");
+  const std::pair<std::vector<std::string>, std::string> cases[] = {
+      {{"run", "--parcours", "atlantis", "--data", (dir / "data").string()},
+       "cocarry: --parcours atlantis: unknown parcours 'atlantis'; available: parcours1, parcours2 (or a "
+       "parcours JSON file)\n"},
+      {{"experiment", "--parcours", "atlantis", "--trials", "2", "--data", (dir / "data").string()},
+       "cocarry: --parcours atlantis: unknown parcours 'atlantis'; available: parcours1, parcours2, "
+       "generated[:easy|paper|hard] (or a parcours JSON file)\n"},
+  };
+  for (const auto& [args, expected] : cases) {
+    SCOPED_TRACE(args.front());
+    Process p(args, dir / "err.txt");
+    EXPECT_FALSE(p.read_line(5s).has_value());
+    EXPECT_EQ(p.wait(5s), 2);
+    EXPECT_EQ(slurp(dir / "err.txt"), expected);
+    EXPECT_FALSE(fs::exists(dir / "data"));  // refused before the table model is looked for
+  }
+  fs::remove_all(dir);
+}
+
 }  // namespace

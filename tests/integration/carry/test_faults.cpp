@@ -212,6 +212,7 @@ TEST(Faults, ABusyDatabaseIsWaitedForAndPastTheWaitIs503) {
   EXPECT_EQ(busy.status, 503) << busy.body;
   EXPECT_EQ(busy.content_type, "application/problem+json");
   EXPECT_EQ(busy.header("Retry-After"), "5");
+  EXPECT_EQ(busy.json().at("type"), "/problems/unavailable");  // was /problems/busy
   EXPECT_EQ(busy.body.find("sqlite"), std::string::npos) << "internals leak: " << busy.body;
   std::this_thread::sleep_for(std::chrono::seconds(4));
   EXPECT_EQ(request(server.port(), "GET", "/api/tasks").json().at("total"), 2);
