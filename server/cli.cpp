@@ -147,6 +147,12 @@ OptionError set_table(std::string_view v, Options& o) {
   return std::nullopt;
 }
 template <class Options>
+OptionError set_population(std::string_view v, Options& o) {
+  if (v != "paper" && v != "varied") return "expected paper or varied, got '" + std::string(v) + "'";
+  o.population = std::string(v);
+  return std::nullopt;
+}
+template <class Options>
 OptionError set_seed(std::string_view v, Options& o) {
   return parse_integer<std::uint64_t>(v, 0, static_cast<std::uint64_t>(server::kMaxSeed), o.seed);
 }
@@ -205,12 +211,11 @@ const OptionSpec<ExperimentOptions> kExperimentOptions[] = {
        }
        return set_parcours(v, o);
      }},
-    {"--human", "paper|varied", "the paper's guide for every trial (default) or one drawn per trial",
-     [](std::string_view v, ExperimentOptions& o) -> Error {
-       if (v != "paper" && v != "varied") return "expected paper or varied, got '" + std::string(v) + "'";
-       o.population = std::string(v);
-       return std::nullopt;
-     }},
+    {"--population", "paper|varied",
+     "the paper's guide for every trial (default) or one drawn per trial (the API's population)",
+     set_population<ExperimentOptions>},
+    {"--human", "paper|varied", "the same as --population (kept for scripts)",
+     set_population<ExperimentOptions>},
     {"--table", "paper|random", "with generated parcours: the paper's table (default) or one drawn per trial",
      set_table<ExperimentOptions>},
     {"--no-reference", "", "skip the ideal passive partner's run per trial (no time ratio)",

@@ -133,6 +133,23 @@ TEST(Cli, HelpForProgramAndSubcommand) {
   EXPECT_EQ(parse({"--version"}).outcome, ParseOutcome::kHelp);
 }
 
+// The API's names: --population as the request field population (--human its old name),
+// the same largest seed and trial count.
+TEST(Cli, ExperimentTakesTheApisNamesAndRanges) {
+  for (const char* option : {"--population", "--human"}) {
+    const auto p = parse({"experiment", "--parcours", "generated", option, "varied", "--trials", "1000",
+                          "--seed", "4294966296"});
+    ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
+    const auto& e = std::get<ExperimentOptions>(p.options);
+    EXPECT_EQ(e.population, "varied");
+    EXPECT_EQ(e.trials, 1000);
+    EXPECT_EQ(e.seed, 4294966296u);
+  }
+  EXPECT_EQ(parse({"run", "--parcours", "parcours1", "--seed", "4294967295"}).outcome, ParseOutcome::kRun);
+  EXPECT_EQ(parse({"experiment", "--parcours", "parcours1", "--population", "odd"}).outcome,
+            ParseOutcome::kError);
+}
+
 TEST(Cli, TableModelStoreOptions) {
   // Default: the data directory's table_model.bin; --model overrides it.
   auto p = parse({"run", "--parcours", "parcours1"});
