@@ -65,8 +65,8 @@ void add_core_routes(Router& router, const Hub& hub, std::chrono::steady_clock::
               {{200, "the request body"}},
               BodyKind::kJson,
               {},
-              nlohmann::json::object(),  // any JSON
-              {{200, nlohmann::json::object()}}},
+              {{"description", "any JSON value"}},
+              {{200, {{"description", "the request body"}}}}},
              [](const ApiRequest& request) { return ApiResponse::json(200, request.body); });
 }
 

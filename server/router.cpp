@@ -249,8 +249,9 @@ nlohmann::json Router::openapi(std::string_view title, std::string_view version)
                         {"schema", {{"type", "string"}}}});
     }
     for (const std::string& name : route.doc.query) {
-      params.push_back(
-          {{"name", name}, {"in", "query"}, {"required", false}, {"schema", {{"type", "string"}}}});
+      const auto it = route.doc.query_schemas.find(name);
+      const json schema = it != route.doc.query_schemas.end() ? it->second : json{{"type", "string"}};
+      params.push_back({{"name", name}, {"in", "query"}, {"required", false}, {"schema", schema}});
     }
     if (!params.empty()) op["parameters"] = params;
     if (route.doc.body == BodyKind::kJson) {

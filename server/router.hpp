@@ -27,8 +27,9 @@ struct RouteDoc {
   BodyKind body = BodyKind::kNone;
   std::vector<std::string> query = {};      ///< the query parameters the route takes; others get 400
   nlohmann::json request_schema = nullptr;  ///< of a JSON body; null: any JSON
-  std::map<int, nlohmann::json> response_schemas = {};  ///< status (2xx) -> schema of the answer
-  std::string response_type = "application/json";       ///< media type of the 2xx answers
+  std::map<int, nlohmann::json> response_schemas = {};       ///< status (2xx) -> schema of the answer
+  std::string response_type = "application/json";            ///< media type of the 2xx answers
+  std::map<std::string, nlohmann::json> query_schemas = {};  ///< name -> schema; a string if absent
 };
 
 /// {"$ref": "#/components/schemas/<name>"}

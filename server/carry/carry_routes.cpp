@@ -171,6 +171,18 @@ ApiResponse too_many(const ApiRequest& request, const std::string& detail) {
   return r;
 }
 
+// A list's query parameters: ?state= (one of `states`), ?limit=, ?offset= (query_int's ranges).
+template <std::size_t N>
+RouteDoc paged(RouteDoc doc, const char* const (&states)[N]) {
+  json names = json::array();
+  for (const char* st : states) names.push_back(st);
+  doc.query_schemas = {
+      {"state", {{"type", "string"}, {"enum", names}}},
+      {"limit", {{"type", "integer"}, {"minimum", 1}, {"maximum", kMaxPageLimit}, {"default", 50}}},
+      {"offset", {{"type", "integer"}, {"minimum", 0}, {"maximum", 1 << 30}, {"default", 0}}}};
+  return doc;
+}
+
 // 204: the resource is gone.
 ApiResponse no_content() {
   ApiResponse r;
@@ -226,13 +238,14 @@ void add_carry_routes(Router& router, CarryService& service) {
 
   add_guarded(
       router, "GET", "/api/tasks",
-      {"List tasks, newest first; ?state=queued|running|succeeded|failed|canceled, ?limit=1..500 (50), "
-       "?offset=",
-       {{200, "{tasks:[...], total, limit, offset}"}, {400, "a query parameter is invalid"}},
-       BodyKind::kNone,
-       {"state", "limit", "offset"},
-       nullptr,
-       {{200, schema_ref("TaskList")}}},
+      paged({"List tasks, newest first; ?state=queued|running|succeeded|failed|canceled, ?limit=1..500 (50), "
+             "?offset=",
+             {{200, "{tasks:[...], total, limit, offset}"}, {400, "a query parameter is invalid"}},
+             BodyKind::kNone,
+             {"state", "limit", "offset"},
+             nullptr,
+             {{200, schema_ref("TaskList")}}},
+            kTaskStates),
       guarded([s](const ApiRequest& request) {
         TaskQuery query;
         query.state = query_state(request, kTaskStates);
@@ -337,13 +350,14 @@ void add_carry_routes(Router& router, CarryService& service) {
 
   add_guarded(
       router, "GET", "/api/experiments",
-      {"List experiments, newest first, as summaries (no per-trial list; GET /api/experiments/{id} has it); "
-       "?state=queued|running|succeeded|failed|canceled|interrupted, ?limit=1..500 (50), ?offset=",
-       {{200, "{experiments:[...], total, limit, offset}"}, {400, "a query parameter is invalid"}},
-       BodyKind::kNone,
-       {"state", "limit", "offset"},
-       nullptr,
-       {{200, schema_ref("ExperimentList")}}},
+      paged({"List experiments, newest first, as summaries (no per-trial list; GET /api/experiments/{id} has "
+             "it); ?state=queued|running|succeeded|failed|canceled|interrupted, ?limit=1..500 (50), ?offset=",
+             {{200, "{experiments:[...], total, limit, offset}"}, {400, "a query parameter is invalid"}},
+             BodyKind::kNone,
+             {"state", "limit", "offset"},
+             nullptr,
+             {{200, schema_ref("ExperimentList")}}},
+            kExperimentStates),
       guarded([s](const ApiRequest& request) {
         ExperimentQuery query;
         query.state = query_state(request, kExperimentStates);
@@ -497,7 +511,7 @@ void add_carry_routes(Router& router, CarryService& service) {
         {409, "a built-in parcours has this name"}},
        BodyKind::kJson,
        {},
-       schema_ref("Parcours"),
+       schema_ref("ParcoursUpload"),
        {{201, schema_ref("ParcoursStored")}, {200, schema_ref("ParcoursStored")}}},
       guarded([s](const ApiRequest& request) {
         const std::string& name = request.params.at("name");
@@ -581,7 +595,9 @@ void add_carry_routes(Router& router, CarryService& service) {
        BodyKind::kNone,
        {"map"},
        nullptr,
-       {{200, schema_ref("Surfels")}}},
+       {{200, schema_ref("Surfels")}},
+       "application/json",
+       {{"map", {{"type", "string"}, {"enum", {"model", "scene"}}, {"default", "model"}}}}},
       guarded([s](const ApiRequest& request) {
         const auto it = request.query.find("map");
         const std::string map = it == request.query.end() ? "model" : it->second;

@@ -99,6 +99,12 @@ void add_carry_schemas(Router& router) {
   router.add_schema("CarryRequest", carry_request_schema());
   router.add_schema("ExperimentRequest", experiment_request_schema());
   router.add_schema("Parcours", object({{"name", kString}, {"description", kString}}, {"name"}));
+  // An upload's name comes from the URL (a name in the body must match it).
+  router.add_schema(
+      "ParcoursUpload",
+      {{"type", "object"},
+       {"description", "a parcours (sim/parcours/README.md); its name, if given, must match the URL's"},
+       {"properties", {{"name", kString}, {"description", kString}}}});
   router.add_schema(
       "ParcoursList",
       object({{"parcours",

@@ -9,7 +9,7 @@ namespace cocarry::server {
 class Router;
 
 // Adds Task, TaskList, Experiment, ExperimentList, CarryRequest, ExperimentRequest,
-// Parcours, ParcoursList, ParcoursStored, Telemetry, Surfels, SurfelAssociations,
+// Parcours, ParcoursUpload, ParcoursList, ParcoursStored, Telemetry, Surfels, SurfelAssociations,
 // ApiSchema, RobotDescription and Png to the router's components.
 void add_carry_schemas(Router& router);
 

@@ -132,6 +132,19 @@ async function call(method, target, { json, raw, type = "application/json", expe
     init.body = raw !== undefined ? raw : JSON.stringify(json);
     init.headers["Content-Type"] = type;
   }
+  // A body the server accepts must be one its request schema accepts (a generated client
+  // would send exactly that).
+  if (json !== undefined && expect !== undefined && expect < 300) {
+    const pattern = operationOf(method, target.split("?")[0]);
+    const op = pattern && doc.paths[pattern][method.toLowerCase()];
+    if (!op || !op.requestBody) fail(`${method} ${target}: sends a body the document does not describe`);
+    else {
+      const ref = pointer(["paths", pattern, method.toLowerCase(), "requestBody", "content", "application/json", "schema"]);
+      if (!validators.has(ref)) validators.set(ref, ajv.compile({ $ref: "openapi.json" + ref }));
+      const validate = validators.get(ref);
+      if (!validate(json)) fail(`${method} ${target}: the request schema refuses an accepted body: ${ajv.errorsText(validate.errors)}`);
+    }
+  }
   const res = await fetch(base + target, init);
   const body = Buffer.from(await res.arrayBuffer());
   const contentType = res.headers.get("content-type");
@@ -164,6 +177,10 @@ async function main() {
     // The schemas are not vacuous: a task without its members, or with a bad state, fails.
     const taskSchema = ajv.compile({ $ref: "openapi.json#/components/schemas/Task" });
     if (taskSchema({}) || taskSchema({ id: 1, type: "carry", state: "lost" })) fail("the Task schema accepts a non-task");
+    const carry = ajv.compile({ $ref: "openapi.json#/components/schemas/CarryRequest" });
+    if (carry({ parcours: "parcours1", seed: -1 }) || carry({ parcours: "parcours1", colour: "red" }) ||
+        !carry({ parcours: "parcours1", seed: 3, human: { speed_scale: 1.1 } }))
+      fail("the CarryRequest schema does not match the API's validation");
     const operations = Object.entries(doc.paths).flatMap(([p, ops]) => Object.keys(ops).map((m) => `${m.toUpperCase()} ${p}`));
     log(`${operations.length} operations in the document`);
 

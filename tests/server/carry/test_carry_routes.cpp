@@ -415,6 +415,33 @@ TEST_F(CarryRoutesTest, OpenApiListsEveryCarryRoute) {
     EXPECT_FALSE(paths.at(path).at(method).at("summary").get<std::string>().empty());
   }
   EXPECT_TRUE(paths.at("/api/tasks").at("post").at("responses").contains("201"));
+  // Real schemas, so that a client can be generated: every JSON 2xx answer and every body.
+  for (const auto& [path, ops] : paths.items()) {
+    for (const auto& [method, op] : ops.items()) {
+      for (const auto& [status, response] : op.at("responses").items()) {
+        if (status.front() != '2' || status == "204") continue;
+        EXPECT_TRUE(response.contains("content")) << method << " " << path << " " << status;
+      }
+      if (op.contains("requestBody"))
+        EXPECT_FALSE(op.at("requestBody").at("content").at("application/json").at("schema").empty())
+            << method << " " << path;
+    }
+  }
+  const json& body = paths.at("/api/tasks").at("post").at("requestBody").at("content").at("application/json");
+  EXPECT_EQ(body.at("schema").at("$ref"), "#/components/schemas/CarryRequest");
+  const json& carry = doc.at("components").at("schemas").at("CarryRequest");
+  EXPECT_EQ(carry.at("additionalProperties"), false);
+  EXPECT_EQ(carry.at("properties").at("seed").at("maximum"), kMaxSeed);
+  EXPECT_TRUE(carry.at("properties").at("human").at("properties").contains("speed_scale"));
+  EXPECT_EQ(
+      doc.at("components").at("schemas").at("ExperimentRequest").at("properties").at("trials").at("maximum"),
+      kMaxTrials);
+  const json& limit = paths.at("/api/experiments").at("get").at("parameters").at(1);
+  EXPECT_EQ(limit.at("name"), "limit");
+  EXPECT_EQ(limit.at("schema").at("type"), "integer");
+  EXPECT_EQ(limit.at("schema").at("maximum"), 500);
+  EXPECT_EQ(paths.at("/api/experiments").at("get").at("parameters").at(0).at("schema").at("enum").size(),
+            std::size(kExperimentStates));
 }
 
 }  // namespace
