@@ -14,6 +14,7 @@
 #include "core/version.hpp"
 #include "server/cli_options.hpp"
 #include "server/install_paths.hpp"
+#include "server/trial_limits.hpp"
 
 namespace cocarry::cli {
 namespace {
@@ -155,8 +156,14 @@ OptionError set_table(std::string_view v, Options& o) {
   return std::nullopt;
 }
 template <class Options>
+OptionError set_population(std::string_view v, Options& o) {
+  if (v != "paper" && v != "varied") return "expected paper or varied, got '" + std::string(v) + "'";
+  o.population = std::string(v);
+  return std::nullopt;
+}
+template <class Options>
 OptionError set_seed(std::string_view v, Options& o) {
-  return parse_integer<std::uint64_t>(v, 0, std::uint64_t{1} << 53, o.seed);
+  return parse_integer<std::uint64_t>(v, 0, static_cast<std::uint64_t>(server::kMaxSeed), o.seed);
 }
 template <class Options>
 OptionError set_json(std::string_view, Options& o) {
@@ -213,12 +220,11 @@ const OptionSpec<ExperimentOptions> kExperimentOptions[] = {
        }
        return set_parcours(v, o);
      }},
-    {"--human", "paper|varied", "the paper's guide for every trial (default) or one drawn per trial",
-     [](std::string_view v, ExperimentOptions& o) -> Error {
-       if (v != "paper" && v != "varied") return "expected paper or varied, got '" + std::string(v) + "'";
-       o.population = std::string(v);
-       return std::nullopt;
-     }},
+    {"--population", "paper|varied",
+     "the paper's guide for every trial (default) or one drawn per trial (the API's population)",
+     set_population<ExperimentOptions>},
+    {"--human", "paper|varied", "the same as --population (kept for scripts)",
+     set_population<ExperimentOptions>},
     {"--table", "paper|random", "with generated parcours: the paper's table (default) or one drawn per trial",
      set_table<ExperimentOptions>},
     {"--no-reference", "", "skip the ideal passive partner's run per trial (no time ratio)",
@@ -228,7 +234,7 @@ const OptionSpec<ExperimentOptions> kExperimentOptions[] = {
      }},
     {"--trials", "N", "number of trials, seeds S..S+N-1 (default 10)",
      [](std::string_view v, ExperimentOptions& o) -> Error {
-       return parse_integer<int>(v, 1, 1000, o.trials);
+       return parse_integer<int>(v, 1, server::kMaxTrials, o.trials);
      }},
     {"--seed", "S", "first seed (default 1)", set_seed<ExperimentOptions>},
     {"--threads", "N", "trials run at once (default: one per core)",
@@ -285,7 +291,7 @@ const OptionSpec<GenerateParcoursOptions> kGenerateParcoursOptions[] = {
     {"--seed", "N", "seed of the parcours; required",
      [](std::string_view v, GenerateParcoursOptions& o) -> Error {
        o.has_seed = true;
-       return parse_integer<std::uint64_t>(v, 0, std::uint64_t{1} << 53, o.seed);
+       return parse_integer<std::uint64_t>(v, 0, static_cast<std::uint64_t>(server::kMaxSeed), o.seed);
      }},
     {"--difficulty", "easy|paper|hard", "how tight (default paper)",
      [](std::string_view v, GenerateParcoursOptions& o) -> Error {
@@ -349,6 +355,12 @@ ParsedCommandLine parse_trial(std::string_view name, std::string_view summary,
     if (p.options.parcours.empty()) return error(std::string(name) + ": --parcours is required");
     if constexpr (requires { p.options.out_dir; })
       if (needs_out && p.options.out_dir.empty()) return error(std::string(name) + ": --out is required");
+    // As POST /api/experiments: every trial's seed is in range.
+    if constexpr (requires { p.options.trials; })
+      if (p.options.seed + static_cast<std::uint64_t>(p.options.trials) - 1 >
+          static_cast<std::uint64_t>(server::kMaxSeed))
+        return error(std::string(name) + ": --seed + --trials - 1 must be at most " +
+                     std::to_string(server::kMaxSeed));
   }
   return lift(std::move(p));
 }

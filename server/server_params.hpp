@@ -47,7 +47,7 @@ struct ServerParams {
   /// Back-pressure of the carry API: tasks submitted on their own that may wait in the
   /// queue, and experiment trials that may be queued or running; beyond, 429.
   std::size_t max_queued_tasks = 64;
-  std::size_t max_experiment_trials = 200;
+  std::size_t max_experiment_trials = 1000;
   /// SCHED_FIFO priority of the live robot's thread during a carry (1..99; 0: normal
   /// scheduling); CarryServiceParams::live_realtime_priority says why 50.
   int realtime_priority = 50;

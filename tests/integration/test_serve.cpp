@@ -447,7 +447,7 @@ TEST_F(ServeTest, OpenApiDocumentsRoutesThatAnswer) {
       EXPECT_NE(answer.status(), 405);
       // A route may answer 404 for a missing resource, never "no such route".
       if (answer.status() == 404) {
-        EXPECT_NE(answer.json().value("type", ""), "/problems/no-route");
+        EXPECT_FALSE(answer.json().value("detail", "").starts_with("no API route")) << answer.res.body();
       }
     }
   }
@@ -610,6 +610,29 @@ TEST(Serve, TableModelIsLearnedOnRequestAndABadStoredOneIsAnError) {
     EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
   }
   EXPECT_EQ(fs::file_size(bad), 7u);
+  fs::remove_all(dir);
+}
+
+// An unknown parcours on the command line is refused as over HTTP: one line listing the
+// available ones (generated too where the command takes it), exit 2, nothing created.
+TEST(Serve, UnknownParcoursOnTheCommandLineListsTheAvailableOnes) {
+  const auto dir = make_temp_dir("parcours");
+  const std::pair<std::vector<std::string>, std::string> cases[] = {
+      {{"run", "--parcours", "atlantis", "--data", (dir / "data").string()},
+       "cocarry: --parcours atlantis: unknown parcours 'atlantis'; available: parcours1, parcours2 (or a "
+       "parcours JSON file)\n"},
+      {{"experiment", "--parcours", "atlantis", "--trials", "2", "--data", (dir / "data").string()},
+       "cocarry: --parcours atlantis: unknown parcours 'atlantis'; available: parcours1, parcours2, "
+       "generated[:easy|paper|hard] (or a parcours JSON file)\n"},
+  };
+  for (const auto& [args, expected] : cases) {
+    SCOPED_TRACE(args.front());
+    Process p(args, dir / "err.txt");
+    EXPECT_FALSE(p.read_line(5s).has_value());
+    EXPECT_EQ(p.wait(5s), 2);
+    EXPECT_EQ(slurp(dir / "err.txt"), expected);
+    EXPECT_FALSE(fs::exists(dir / "data"));  // refused before the table model is looked for
+  }
   fs::remove_all(dir);
 }
 

@@ -99,6 +99,12 @@ TEST(Cli, ErrorsAreOneLineWithTheReason) {
       {{"generate-parcours", "--seed", "1", "--difficulty", "extreme"}, "expected easy, paper or hard"},
       {{"generate-parcours", "--seed", "1", "--table", "huge"}, "expected paper or random"},
       {{"generate-parcours", "--seed", "1", "--out", ""}, "bad value for --out"},
+      // The API's ranges (server/trial_limits.hpp): seeds 0..4294967295, trials 1..1000.
+      {{"run", "--parcours", "parcours1", "--seed", "4294967296"}, "[0, 4294967295]"},
+      {{"generate-parcours", "--seed", "4294967296"}, "[0, 4294967295]"},
+      {{"experiment", "--parcours", "parcours1", "--trials", "1001"}, "[1, 1000]"},
+      {{"experiment", "--parcours", "parcours1", "--trials", "3", "--seed", "4294967294"},
+       "--seed + --trials - 1 must be at most 4294967295"},
   };
   for (const auto& c : cases) {
     std::string joined;
@@ -125,6 +131,23 @@ TEST(Cli, HelpForProgramAndSubcommand) {
     EXPECT_NE(p.text.find(option), std::string::npos) << option;
   }
   EXPECT_EQ(parse({"--version"}).outcome, ParseOutcome::kHelp);
+}
+
+// The API's names: --population as the request field population (--human its old name),
+// the same largest seed and trial count.
+TEST(Cli, ExperimentTakesTheApisNamesAndRanges) {
+  for (const char* option : {"--population", "--human"}) {
+    const auto p = parse({"experiment", "--parcours", "generated", option, "varied", "--trials", "1000",
+                          "--seed", "4294966296"});
+    ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
+    const auto& e = std::get<ExperimentOptions>(p.options);
+    EXPECT_EQ(e.population, "varied");
+    EXPECT_EQ(e.trials, 1000);
+    EXPECT_EQ(e.seed, 4294966296u);
+  }
+  EXPECT_EQ(parse({"run", "--parcours", "parcours1", "--seed", "4294967295"}).outcome, ParseOutcome::kRun);
+  EXPECT_EQ(parse({"experiment", "--parcours", "parcours1", "--population", "odd"}).outcome,
+            ParseOutcome::kError);
 }
 
 TEST(Cli, TableModelStoreOptions) {
