@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <limits>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
@@ -34,6 +36,8 @@ void validate(const TrialConfig& c) {
   positive(c.camera_rate_hz, "camera_rate_hz");
   positive(c.max_sim_time_s, "max_sim_time_s");
   positive(c.telemetry_rate_hz, "telemetry_rate_hz");
+  if (!(c.trace_rate_hz >= 0))
+    throw std::invalid_argument("trial.trace_rate_hz: must be >= 0, got " + std::to_string(c.trace_rate_hz));
   if (c.pace < 0) throw std::invalid_argument("trial.pace: must be >= 0, got " + std::to_string(c.pace));
   if (c.camera_outage.duration_s < 0 || c.camera_outage.start_s < 0)
     throw std::invalid_argument("trial.camera_outage: start_s and duration_s must be >= 0");
@@ -71,6 +75,13 @@ class TrialHooks final : public RunnerHooks {
         result_(result),
         telemetry_clock_(config.telemetry_rate_hz) {
     track_ms_.reserve(static_cast<std::size_t>(config.max_sim_time_s * config.camera_rate_hz) + 16);
+    if (config.trace_rate_hz > 0) {
+      trace_clock_.emplace(config.trace_rate_hz);
+      // The whole run's rows at once: recording never allocates while the robot runs (the
+      // linger after the finish and rounding of the last sample are the +16).
+      result_.trace = make_trial_trace(
+          config.trace_rate_hz, static_cast<std::size_t>(config.max_sim_time_s * config.trace_rate_hz) + 16);
+    }
   }
 
   void before_cycle(double /*t_s*/) override { rig_.prepare_cycle(); }
@@ -90,6 +101,7 @@ class TrialHooks final : public RunnerHooks {
       result_.phases.push_back({phase, t_s, t_s});
       if (observer_) observer_->on_phase(snap.phase, t_s);
     }
+    if (trace_clock_ && trace_clock_->due(t_s)) record_trace_row(t_s, snap);
     if (observer_ && telemetry_clock_.due(t_s))
       observer_->on_telemetry({snap, rig_.truth(), rig_.world().score(),
                                rig_.frames_delivered() > 0 ? &robot_.last_frame() : nullptr, frame_cycle_ms_,
@@ -106,6 +118,13 @@ class TrialHooks final : public RunnerHooks {
   bool cancel_requested() override { return observer_ && observer_->cancel_requested(); }
   bool abort_requested() override { return observer_ && observer_->abort_requested(); }
 
+  // The trace's rows were reserved for the longest run; a finished one keeps what it used
+  // (experiments hold many results).
+  void trim_trace() {
+    result_.trace.values.shrink_to_fit();
+    result_.trace.phases.shrink_to_fit();
+  }
+
   // Mean and 95th percentile of the cycles that processed a camera frame [ms].
   void summarise_tracker() {
     if (track_ms_.empty()) return;
@@ -116,11 +135,74 @@ class TrialHooks final : public RunnerHooks {
   }
 
  private:
+  void record_trace_row(double t_s, const CarryRobotSnapshot& snap) {
+    const WorldGroundTruth& truth = rig_.truth();
+    const Eigen::Isometry3d& T_world_base = truth.robot.T_world_base;
+    const Eigen::Isometry3d& T_world_table = truth.table.T_world_table;
+    const Eigen::Isometry3d& T_world_human = truth.human.T_world_human;
+    constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+    double tracked_x = nan, tracked_y = nan, tracked_yaw = nan, tracking_error = nan;
+    if (snap.table_tracked) {
+      // The estimate relative to the robot, placed by the robot's true pose: its error is
+      // the tracker's, not the odometry's drift.
+      const Eigen::Isometry3d T_world_tracked = T_world_base * snap.T_base_table;
+      tracked_x = T_world_tracked.translation().x();
+      tracked_y = T_world_tracked.translation().y();
+      tracked_yaw = yaw_of(T_world_tracked);
+      tracking_error = (T_world_tracked.translation() - T_world_table.translation()).head<2>().norm();
+    }
+    auto horizontal = [&](int grip) {
+      const GripForceGroundTruth& g = truth.grips[grip];
+      return g.attached ? g.force_n.head<2>().norm() : 0.0;
+    };
+    Eigen::Vector2d human_force = Eigen::Vector2d::Zero();
+    for (int i = 2; i < 4; ++i)
+      if (truth.grips[i].attached) human_force += truth.grips[i].force_n.head<2>();
+    using C = TraceColumn;
+    std::array<double, kTraceColumnCount> row{};
+    auto set = [&row](C column, double value) { row[static_cast<std::size_t>(column)] = value; };
+    set(C::t_s, t_s);
+    set(C::robot_x_m, T_world_base.translation().x());
+    set(C::robot_y_m, T_world_base.translation().y());
+    set(C::robot_yaw_rad, yaw_of(T_world_base));
+    set(C::robot_vx_m_s, snap.odometry.twist.vx_m_s);
+    set(C::robot_vy_m_s, snap.odometry.twist.vy_m_s);
+    set(C::robot_wz_rad_s, snap.odometry.twist.wz_rad_s);
+    set(C::cmd_vx_m_s, snap.base_command.vx_m_s);
+    set(C::cmd_vy_m_s, snap.base_command.vy_m_s);
+    set(C::cmd_wz_rad_s, snap.base_command.wz_rad_s);
+    set(C::table_x_m, T_world_table.translation().x());
+    set(C::table_y_m, T_world_table.translation().y());
+    set(C::table_z_m, T_world_table.translation().z());
+    set(C::table_yaw_rad, yaw_of(T_world_table));
+    set(C::table_tracked, snap.table_tracked ? 1 : 0);
+    set(C::tracked_x_m, tracked_x);
+    set(C::tracked_y_m, tracked_y);
+    set(C::tracked_yaw_rad, tracked_yaw);
+    set(C::tracking_error_m, tracking_error);
+    set(C::human_x_m, T_world_human.translation().x());
+    set(C::human_y_m, T_world_human.translation().y());
+    set(C::human_yaw_rad, yaw_of(T_world_human));
+    set(C::human_speed_m_s, truth.human.velocity_m_s.norm());
+    set(C::hand_dx_m, snap.follower.displacement_m.x());
+    set(C::hand_dy_m, snap.follower.displacement_m.y());
+    set(C::hand_drot_rad, snap.follower.displacement_rad);
+    set(C::human_force_n, human_force.norm());
+    set(C::left_hand_force_n, horizontal(0));
+    set(C::right_hand_force_n, horizontal(1));
+    set(C::track_lost, snap.track.lost ? 1 : 0);
+    set(C::matched_surfels, snap.track.matched_surfels);
+    set(C::lost_frames, snap.lost_frames);
+    set(C::tracker_ms, frame_cycle_ms_);
+    append_trace_row(result_.trace, row, to_string(snap.phase));
+  }
+
   SimRig& rig_;
   const CarryRobot& robot_;
   TrialObserver* observer_;
   TrialResult& result_;
   SampleClock telemetry_clock_;  // on the k / rate grid, not by adding periods
+  std::optional<SampleClock> trace_clock_;
   std::vector<double> track_ms_;
   double frame_cycle_ms_ = 0;
   std::uint64_t deadline_misses_ = 0;
@@ -206,6 +288,7 @@ TrialResult run_trial(const TrialConfig& config, TrialObserver* observer) {
                                  .linger_after_finish_s = 3.0};
   const RunnerResult run = run_robot(robot, rig.devices(), rig, runner, &hooks);
   hooks.summarise_tracker();
+  hooks.trim_trace();
   score(config, rig.world(), robot, run, result);
   result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return result;

@@ -43,6 +43,9 @@ struct TrialConfig {
   double max_sim_time_s = 400.0;  // the trial fails when it takes longer
   double pace = 0.0;              // 0: as fast as possible; 1: real time; 2: twice as fast ...
   double telemetry_rate_hz = 20.0;
+  // Rows per second of robot time of TrialResult::trace (trial_trace.hpp); 0: no trace.
+  // Reading the state for it changes nothing the robot or the world does.
+  double trace_rate_hz = 10.0;
   int render_threads = 1;  // trials run in parallel get one each
   // Error of the robot's map knowledge of where the table stands (seeded): the robot
   // must find the table by registration, not be told.

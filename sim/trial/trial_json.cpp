@@ -112,9 +112,10 @@ nlohmann::json to_json(const ExperimentSummary& s) {
           {"successes", s.successes},
           {"success_rate", s.trials > 0 ? static_cast<double>(s.successes) / s.trials : 0.0},
           {"success_rate_ci95", {s.success_ci95.low, s.success_ci95.high}},
-          {"time_ratio", {{"trials", s.time_ratio_trials},
-                          {"median", finite_or_null(s.time_ratio_median)},
-                          {"p90", finite_or_null(s.time_ratio_p90)}}},
+          {"time_ratio",
+           {{"trials", s.time_ratio_trials},
+            {"median", finite_or_null(s.time_ratio_median)},
+            {"p90", finite_or_null(s.time_ratio_p90)}}},
           {"time_ratios", finite_or_null(s.time_ratios)},
           {"peak_forces_n", s.peak_forces_n},
           {"peak_force_median_n", s.peak_force_median_n},
@@ -127,6 +128,39 @@ nlohmann::json to_json(const ExperimentSummary& s) {
           {"peak_force_max_n", s.peak_force_max_n},
           {"mean_force_mean_n", s.mean_force_mean_n},
           {"real_time_factor", s.real_time_factor}};
+}
+
+nlohmann::json table_one_json(const ExperimentSummary& summary, int finished, int total) {
+  nlohmann::json table = to_json(summary);
+  table["finished"] = finished;
+  table["total"] = total;
+  // Until every trial has its result, the rate over the finished ones is not the
+  // experiment's: it is given under its own name.
+  const bool complete = finished == total;
+  table["complete"] = complete;
+  if (!complete) {
+    table["success_rate_of_finished"] = table["success_rate"];
+    table["success_rate"] = nullptr;
+  }
+  return table;
+}
+
+nlohmann::json experiment_json(const ExperimentSummary& summary, const std::vector<TrialResult>& results,
+                               int total) {
+  nlohmann::json trials = nlohmann::json::array();
+  for (const TrialResult& r : results)
+    trials.push_back({{"seed", r.seed},
+                      {"state", r.success ? "succeeded" : "failed"},
+                      {"error", r.success ? nlohmann::json() : nlohmann::json(r.failure)},
+                      {"result", to_json(r)}});
+  const int finished = static_cast<int>(results.size());
+  return {{"state", finished == total ? "succeeded" : "canceled"},
+          {"finished", finished},
+          {"interrupted", 0},
+          {"total", total},
+          {"complete", finished == total},
+          {"trials", std::move(trials)},
+          {"table", table_one_json(summary, finished, total)}};
 }
 
 }  // namespace cocarry::sim

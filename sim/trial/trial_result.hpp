@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include "sim/trial/trial_trace.hpp"
+
 namespace cocarry::sim {
 
 inline constexpr double kNotReached = std::numeric_limits<double>::quiet_NaN();
@@ -73,6 +75,9 @@ struct TrialResult {
   double sim_time_s = 0;
   double wall_time_s = 0;  // of the trial itself, without learning or loading the table model
   TrackerStats tracker;
+  // The run at TrialConfig::trace_rate_hz (empty when 0). Not part of to_json(TrialResult):
+  // it is stored and served on its own (GET /api/tasks/{id}/trace).
+  TrialTrace trace;
 };
 
 // One column of Table I (a waypoint or the goal).

@@ -1,8 +1,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <nlohmann/json.hpp>
+#include <sstream>
 
+#include "sim/trial/trial_csv.hpp"
+#include "sim/trial/trial_json.hpp"
 #include "sim/trial/trial_result.hpp"
+#include "sim/trial/trial_trace.hpp"
 
 namespace cocarry::sim {
 namespace {
@@ -164,6 +169,140 @@ TEST(ExperimentSummary, PopulationFiguresAndFailuresByCause) {
   EXPECT_EQ(s.failures_by_cause[0], (std::pair<std::string, int>{"grip_lost", 2}));
   EXPECT_EQ(s.failures_by_cause[1], (std::pair<std::string, int>{"collision", 1}));
   EXPECT_NE(format_table_one(s).find("failures: grip_lost 2 collision 1"), std::string::npos);
+}
+
+// Splits CSV text into lines of cells (no quoted cells in these tests' data).
+std::vector<std::vector<std::string>> csv_cells(const std::string& text) {
+  std::vector<std::vector<std::string>> out;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    std::vector<std::string> cells(1);
+    for (char c : line)
+      if (c == ',')
+        cells.emplace_back();
+      else
+        cells.back().push_back(c);
+    out.push_back(std::move(cells));
+  }
+  return out;
+}
+
+TrialTrace three_rows() {
+  TrialTrace trace = make_trial_trace(10, 8);
+  std::array<double, kTraceColumnCount> row{};
+  for (int i = 0; i < 3; ++i) {
+    row.fill(0.0);
+    row[static_cast<std::size_t>(TraceColumn::t_s)] = 0.1 * i;
+    row[static_cast<std::size_t>(TraceColumn::robot_x_m)] = 1.23456789 + i;
+    row[static_cast<std::size_t>(TraceColumn::human_force_n)] = 12.3456;
+    row[static_cast<std::size_t>(TraceColumn::tracked_x_m)] = i == 1 ? kNotReached : 2.0;
+    append_trace_row(trace, row, i < 2 ? "approach" : "grasp");
+  }
+  return trace;
+}
+
+TEST(TrialTrace, RowsAreRoundedToTheColumnsResolutionAndPhasesNamedOnce) {
+  const TrialTrace trace = three_rows();
+  ASSERT_EQ(trace.rows(), 3u);
+  ASSERT_EQ(trace.columns.size(), kTraceColumnCount);
+  EXPECT_EQ(trace.columns.front(), "t_s");
+  EXPECT_EQ(trace.phase_names, (std::vector<std::string>{"approach", "grasp"}));
+  EXPECT_EQ(trace.phases, (std::vector<std::uint8_t>{0, 0, 1}));
+  const int x = trace.column("robot_x_m"), force = trace.column("human_force_n");
+  ASSERT_GE(x, 0);
+  EXPECT_DOUBLE_EQ(trace.at(0, x), 1.235);      // mm
+  EXPECT_DOUBLE_EQ(trace.at(2, force), 12.35);  // 0.01 N
+  EXPECT_TRUE(std::isnan(trace.at(1, trace.column("tracked_x_m"))));
+  EXPECT_EQ(trace.column("no_such_column"), -1);
+}
+
+TEST(TrialTrace, JsonIsColumnOrientedAndReadsBack) {
+  const TrialTrace trace = three_rows();
+  const nlohmann::json j = to_json(trace);
+  EXPECT_EQ(j.at("rows"), 3);
+  EXPECT_EQ(j.at("rate_hz"), 10.0);
+  ASSERT_EQ(j.at("names").size(), kTraceColumnCount + 1);
+  EXPECT_EQ(j.at("names")[0], "t_s");
+  EXPECT_EQ(j.at("names")[1], "phase");
+  EXPECT_EQ(j.at("columns").at("phase"), nlohmann::json({"approach", "approach", "grasp"}));
+  EXPECT_EQ(j.at("columns").at("robot_x_m"), nlohmann::json({1.235, 2.235, 3.235}));
+  EXPECT_TRUE(j.at("columns").at("tracked_x_m")[1].is_null());
+  // Short numbers: the rounding leaves no 0.30000000000000004.
+  EXPECT_EQ(j.at("columns").at("t_s").dump(), "[0.0,0.1,0.2]");
+  const TrialTrace back = trial_trace_from_json(nlohmann::json::parse(j.dump()));
+  EXPECT_EQ(back.columns, trace.columns);
+  EXPECT_EQ(back.phases, trace.phases);
+  EXPECT_EQ(back.phase_names, trace.phase_names);
+  ASSERT_EQ(back.values.size(), trace.values.size());
+  for (std::size_t i = 0; i < back.values.size(); ++i)
+    if (std::isnan(trace.values[i]))
+      EXPECT_TRUE(std::isnan(back.values[i]));
+    else
+      EXPECT_EQ(back.values[i], trace.values[i]) << i;
+  nlohmann::json broken = j;
+  broken["columns"]["robot_x_m"].erase(0);
+  EXPECT_THROW(trial_trace_from_json(broken), std::invalid_argument);
+}
+
+TEST(TrialTrace, CsvHasAHeaderWithUnitsAndOneLinePerRow) {
+  const auto lines = csv_cells(to_csv(three_rows()));
+  ASSERT_EQ(lines.size(), 4u);
+  ASSERT_EQ(lines[0].size(), kTraceColumnCount + 1);
+  EXPECT_EQ(lines[0][0], "t_s");
+  EXPECT_EQ(lines[0][1], "phase");
+  EXPECT_EQ(lines[0][2], "robot_x_m");
+  EXPECT_EQ(lines[3][0], "0.2");
+  EXPECT_EQ(lines[3][1], "grasp");
+  EXPECT_EQ(lines[3][2], "3.235");
+  std::size_t tracked = 0;
+  while (lines[0][tracked] != "tracked_x_m") ++tracked;
+  EXPECT_EQ(lines[2][tracked], "");  // NaN: an empty cell
+  EXPECT_EQ(lines[1][tracked], "2");
+}
+
+TEST(TableOneCsv, OneLinePerTrialThenMeanStdAndThePapers) {
+  std::vector<TrialResult> trials = {trial(1, 22, 33, true), trial(2, 24, kNotReached, false)};
+  trials[1].failure_cause = "collision";
+  const ExperimentSummary s = summarize_experiment("parcours1", trials);
+  const auto lines = csv_cells(table_one_csv(s, trials, {"task"}, {{"7"}, {"8"}}));
+  ASSERT_EQ(lines.size(), 7u);  // header, 2 trials, mean, std, paper_mean, paper_std
+  EXPECT_EQ(lines[0], (std::vector<std::string>{"row", "seed", "success", "failure_cause", "waypoint_s",
+                                                "goal_s", "time_ratio", "peak_force_n", "mean_force_n",
+                                                "collisions", "sim_time_s", "task"}));
+  EXPECT_EQ(lines[1],
+            (std::vector<std::string>{"1", "1", "true", "", "22", "33", "", "10", "4", "0", "40", "7"}));
+  EXPECT_EQ(lines[2][3], "collision");
+  EXPECT_EQ(lines[2][5], "");  // never reached the goal
+  EXPECT_EQ(lines[3][0], "mean");
+  EXPECT_EQ(lines[3][4], "23");
+  EXPECT_EQ(lines[3][5], "33");
+  EXPECT_EQ(lines[5][0], "paper_mean");
+  EXPECT_EQ(lines[5][5], "33.9");
+  for (const auto& line : lines) EXPECT_EQ(line.size(), lines[0].size());
+}
+
+TEST(TrialCsv, TextCellsWithCommasOrQuotesAreQuoted) {
+  std::string out;
+  append_csv_text(out, "the robot touched wall 3, at \"4 s\"");
+  EXPECT_EQ(out, "\"the robot touched wall 3, at \"\"4 s\"\"\"");
+}
+
+TEST(ExperimentJson, TheCliFormHasTheRestShape) {
+  const std::vector<TrialResult> trials = {trial(1, 22, 33, true), trial(2, 24, 35, false)};
+  const nlohmann::json e = experiment_json(summarize_experiment("parcours1", trials), trials, 3);
+  EXPECT_EQ(e.at("state"), "canceled");  // 2 of 3 trials ran
+  EXPECT_EQ(e.at("finished"), 2);
+  EXPECT_EQ(e.at("total"), 3);
+  EXPECT_FALSE(e.at("complete"));
+  ASSERT_EQ(e.at("trials").size(), 2u);
+  EXPECT_EQ(e.at("trials")[1].at("seed"), 2);
+  EXPECT_EQ(e.at("trials")[1].at("state"), "failed");
+  EXPECT_EQ(e.at("trials")[1].at("result").at("goal_time_s"), 35.0);
+  const nlohmann::json& table = e.at("table");
+  EXPECT_EQ(table.at("trials"), 2);
+  EXPECT_TRUE(table.at("success_rate").is_null());
+  EXPECT_EQ(table.at("success_rate_of_finished"), 0.5);
+  EXPECT_EQ(table.at("columns")[1].at("name"), "goal");
 }
 
 }  // namespace
