@@ -18,6 +18,7 @@ struct ApiRequest {
   std::map<std::string, std::string> params;  ///< "{id}" segments of the route pattern
   std::map<std::string, std::string> query;   ///< decoded query parameters
   nlohmann::json body;                        ///< parsed JSON body (null when the route takes none)
+  std::string accept;                         ///< the Accept header field, as sent ("" if none)
 };
 
 /// What a handler returns; the HTTP layer adds Content-Length, Server and keep-alive.

@@ -185,6 +185,12 @@ const OptionSpec<RunOptions> kRunOptions[] = {
      set_parcours<RunOptions>},
     {"--seed", "N", "seed of the trial (default 1)", set_seed<RunOptions>},
     {"--json", "", "print the result as JSON", set_json<RunOptions>},
+    {"--trace", "FILE", "write the trial's trace (10 Hz: poses, commands, forces, tracker) as CSV",
+     [](std::string_view v, RunOptions& o) -> Error {
+       if (v.empty()) return "expected a file, got ''";
+       o.trace_file = std::string(v);
+       return std::nullopt;
+     }},
     {"--data", "DIR", kDataHelp, set_data<RunOptions>},
     {"--model", "FILE", kModelHelp, set_model<RunOptions>},
     {"--robot-dir", "DIR", kRobotDirHelp, set_robot_dir<RunOptions>},
@@ -226,7 +232,14 @@ const OptionSpec<ExperimentOptions> kExperimentOptions[] = {
      [](std::string_view v, ExperimentOptions& o) -> Error {
        return parse_integer<int>(v, 1, kMaxThreads, o.threads);
      }},
-    {"--json", "", "print Table I and every trial's result as JSON", set_json<ExperimentOptions>},
+    {"--json", "", "print the experiment as JSON (the shape of GET /api/experiments/{id}: trials, table)",
+     set_json<ExperimentOptions>},
+    {"--csv", "FILE", "also write Table I with every trial's figures as CSV",
+     [](std::string_view v, ExperimentOptions& o) -> Error {
+       if (v.empty()) return "expected a file, got ''";
+       o.csv_file = std::string(v);
+       return std::nullopt;
+     }},
     {"--data", "DIR", kDataHelp, set_data<ExperimentOptions>},
     {"--model", "FILE", kModelHelp, set_model<ExperimentOptions>},
     {"--robot-dir", "DIR", kRobotDirHelp, set_robot_dir<ExperimentOptions>},

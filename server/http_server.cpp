@@ -425,7 +425,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession>, public Con
       return respond(req, r);
     }
     if (path == "/api" || path.starts_with("/api/")) {
-      const RawRequest raw{sv(req.method_string()), target, sv(req[http::field::content_type]), req.body()};
+      const RawRequest raw{sv(req.method_string()), target, sv(req[http::field::content_type]), req.body(),
+                           sv(req[http::field::accept])};
       return respond(req, ctx_.router.dispatch(raw, &route_label_));
     }
     route_label_ = "static";

@@ -150,6 +150,7 @@ ApiResponse Router::dispatch(const RawRequest& request, std::string* route) cons
   if (!q)
     return problem_response(400, "malformed percent-encoding in the query string", kProblemBadRequest, path);
   api.query = std::move(*q);
+  api.accept = std::string(request.accept);
 
   if (m.route->doc.body == BodyKind::kJson) {
     if (!is_json_media_type(request.content_type)) {

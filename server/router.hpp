@@ -43,6 +43,7 @@ struct RawRequest {
   std::string_view target;  ///< path plus optional "?query"
   std::string_view content_type;
   std::string_view body;
+  std::string_view accept = {};  ///< the Accept header field (routes that offer CSV read it)
 };
 
 /// Maps method + path pattern to handlers. Register every route before the server

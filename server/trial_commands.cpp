@@ -17,7 +17,9 @@
 #include "sim/trial/experiment.hpp"
 #include "sim/trial/run_trial.hpp"
 #include "sim/trial/table_model.hpp"
+#include "sim/trial/trial_csv.hpp"
 #include "sim/trial/trial_json.hpp"
+#include "sim/trial/trial_trace.hpp"
 #include "sim/world/parcours.hpp"
 #include "sim/world/parcours_generator.hpp"
 
@@ -33,6 +35,32 @@ bool load(const std::string& name_or_path, sim::Parcours& out) {
     std::fprintf(stderr, "cocarry: --parcours %s: %s\n", name_or_path.c_str(), e.what());
     return false;
   }
+}
+
+// A file the command will write when it is done: refused up front (before minutes of
+// trials) when its folder does not exist or cannot be written. Writes nothing.
+bool writable_later(const std::string& option, const std::string& file) {
+  const std::filesystem::path parent = std::filesystem::absolute(file).parent_path();
+  std::error_code ec;
+  if (!std::filesystem::is_directory(parent, ec)) {
+    std::fprintf(stderr, "cocarry: %s %s: folder %s does not exist\n", option.c_str(), file.c_str(),
+                 parent.string().c_str());
+    return false;
+  }
+  if (std::filesystem::is_directory(file, ec) || access(parent.c_str(), W_OK) != 0) {
+    std::fprintf(stderr, "cocarry: %s %s: cannot write there\n", option.c_str(), file.c_str());
+    return false;
+  }
+  return true;
+}
+
+// Writes `text` to `file`; prints the reason and returns false when it cannot.
+bool write_text(const std::string& option, const std::string& file, const std::string& text) {
+  std::FILE* f = std::fopen(file.c_str(), "w");
+  bool ok = f != nullptr && std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  if (f != nullptr && std::fclose(f) != 0) ok = false;
+  if (!ok) std::fprintf(stderr, "cocarry: %s %s: cannot write the file\n", option.c_str(), file.c_str());
+  return ok;
 }
 
 void print_result(const sim::TrialResult& r) {
@@ -193,13 +221,17 @@ int run_trial_command(const RunOptions& options) {
   sim::TrialConfig config;
   if (!load(options.parcours, config.parcours)) return 2;
   if (!load_robot_knowledge(options.store, config)) return 2;
+  if (!options.trace_file.empty() && !writable_later("--trace", options.trace_file)) return 2;
   config.seed = options.seed;
   config.render_threads = 2;
+  if (options.trace_file.empty()) config.trace_rate_hz = 0;
   const sim::TrialResult result = sim::run_trial(config);
   if (options.json)
     std::printf("%s\n", sim::to_json(result).dump(2).c_str());
   else
     print_result(result);
+  if (!options.trace_file.empty() && !write_text("--trace", options.trace_file, sim::to_csv(result.trace)))
+    return 1;
   return result.success ? 0 : 1;
 }
 
@@ -221,6 +253,8 @@ int run_experiment_command(const ExperimentOptions& options) {
   spec.trial.seed = options.seed;
   spec.trials = options.trials;
   spec.threads = options.threads;
+  spec.trial.trace_rate_hz = 0;  // the results are what an experiment keeps
+  if (!options.csv_file.empty() && !writable_later("--csv", options.csv_file)) return 2;
   const bool tty = isatty(fileno(stderr));
   int failed = 0;
   auto progress = [&](const sim::TrialResult& r, int finished, int total) {
@@ -247,13 +281,14 @@ int run_experiment_command(const ExperimentOptions& options) {
       spec.generated ? "generated:" + options.generated_difficulty : spec.trial.parcours.name;
   const sim::ExperimentSummary summary = sim::summarize_experiment(name, results);
   if (options.json) {
-    nlohmann::json out = sim::to_json(summary);
-    out["results"] = nlohmann::json::array();
-    for (const sim::TrialResult& r : results) out["results"].push_back(sim::to_json(r));
-    std::printf("%s\n", out.dump(2).c_str());
+    // The shape of GET /api/experiments/{id} (trials, table).
+    std::printf("%s\n", sim::experiment_json(summary, results, spec.trials).dump(2).c_str());
   } else {
     std::printf("%s", sim::format_table_one(summary).c_str());
   }
+  if (!options.csv_file.empty() &&
+      !write_text("--csv", options.csv_file, sim::table_one_csv(summary, results)))
+    return 1;
   return summary.successes == summary.trials ? 0 : 1;
 }
 

@@ -34,6 +34,7 @@ struct RunOptions {
   std::string parcours;  // built-in name or a JSON file
   std::uint64_t seed = 1;
   bool json = false;
+  std::string trace_file;  // --trace: the trial's trace as CSV (sim/trial/trial_trace.hpp)
 };
 
 struct ExperimentOptions {
@@ -46,7 +47,8 @@ struct ExperimentOptions {
   int trials = 10;
   std::uint64_t seed = 1;
   bool json = false;
-  int threads = 0;  // 0: one per core
+  std::string csv_file;  // --csv: Table I with every trial's figures as CSV
+  int threads = 0;       // 0: one per core
 };
 
 struct RecordOptions {

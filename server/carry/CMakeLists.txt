@@ -6,6 +6,7 @@ add_library(cocarry_server_carry STATIC
   camera_png.cpp
   carry_service.cpp
   carry_routes.cpp
+  export_csv.cpp
   dashboard_json.cpp)
 target_include_directories(cocarry_server_carry PUBLIC ${COCARRY_SOURCE_DIR})
 target_include_directories(cocarry_server_carry SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -13,6 +13,7 @@
 #include "server/carry/carry_request.hpp"
 #include "server/carry/carry_service.hpp"
 #include "server/carry/dashboard_json.hpp"
+#include "server/carry/export_csv.hpp"
 #include "server/hub.hpp"
 #include "server/metrics.hpp"
 #include "server/router.hpp"
@@ -58,11 +59,14 @@ json experiment_json(const ExperimentRecord& e, const std::vector<TaskRecord>& t
     json seed = nullptr;
     if (const json r = json::parse(t.request_json, nullptr, false); r.is_object())
       seed = r.value("seed", json());
+    json result = t.result_json.empty() ? json(nullptr) : json::parse(t.result_json, nullptr, false);
+    if (result.is_discarded()) result = nullptr;
     list.push_back({{"id", t.id},
                     {"state", t.state},
                     {"phase", t.phase},
                     {"seed", seed},
-                    {"error", text_or_null(t.error)}});
+                    {"error", text_or_null(t.error)},
+                    {"result", std::move(result)}});
     if (interrupted_trial(t))
       ++interrupted;
     else if (t.state != "queued" && t.state != "running")
@@ -188,10 +192,10 @@ void add_carry_routes(Router& router, CarryService& service) {
   add_guarded(
       router, "GET", "/api/tasks",
       {"List tasks, newest first; ?state=queued|running|succeeded|failed|canceled, ?limit=1..500 (50), "
-       "?offset=",
-       {{200, "{tasks:[...], total, limit, offset}"}, {400, "a query parameter is invalid"}},
+       "?offset=, ?format=json|csv (or Accept: text/csv: one line per task)",
+       {{200, "{tasks:[...], total, limit, offset}, or text/csv"}, {400, "a query parameter is invalid"}},
        BodyKind::kNone,
-       {"state", "limit", "offset"}},
+       {"state", "limit", "offset", "format"}},
       guarded([s](const ApiRequest& request) {
         TaskQuery query;
         if (const auto it = request.query.find("state"); it != request.query.end()) {
@@ -204,6 +208,8 @@ void add_carry_routes(Router& router, CarryService& service) {
         }
         query.limit = query_int(request, "limit", 50, 1, kMaxPageLimit);
         query.offset = query_int(request, "offset", 0, 0, 1 << 30);
+        if (response_format(request) == ResponseFormat::csv)
+          return csv_response(tasks_csv(s->store().tasks(query)), "tasks.csv");
         json list = json::array();
         for (const TaskRecord& t : s->store().tasks(query)) list.push_back(task_json(t));
         return ApiResponse::json(200, {{"tasks", std::move(list)},
@@ -249,6 +255,40 @@ void add_carry_routes(Router& router, CarryService& service) {
               });
 
   add_guarded(
+      router, "GET", "/api/tasks/{id}/trace",
+      {"A finished task's trace at 10 Hz of robot time: t_s, phase, robot, table (true and tracked) and "
+       "human poses, base twist and command, hand displacement, forces, tracker figures. JSON "
+       "{rate_hz, rows, names:[...], columns:{name:[...]}} (null: no value), or CSV with ?format=csv or "
+       "Accept: text/csv",
+       {{200, "the trace (application/json or text/csv)"},
+        {400, "format is neither json nor csv"},
+        {404, "no such task, or it finished without a trace (canceled while queued, failed to start)"},
+        {409, "the task has not finished yet"}},
+       BodyKind::kNone,
+       {"format"}},
+      [s](const ApiRequest& request) {
+        const std::int64_t id = parse_id(request, "task");
+        const ResponseFormat format = response_format(request);
+        const auto task = s->store().task(id);
+        if (!task)
+          throw ApiError(404, "no task with id " + std::to_string(id), std::string(kProblemNotFound));
+        if (task->state == "queued" || task->state == "running")
+          throw ApiError(409, "task " + std::to_string(id) + " is " + task->state +
+                                  "; its trace is served once it has finished");
+        std::optional<std::string> trace = s->store().trace(id);
+        if (!trace)
+          throw ApiError(
+              404,
+              "task " + std::to_string(id) + " has no trace (it " + task->state + " before its trial ran)",
+              std::string(kProblemNotFound));
+        if (format == ResponseFormat::csv)
+          return csv_response(trace_csv(*trace), "task-" + std::to_string(id) + "-trace.csv");
+        ApiResponse r;
+        r.body = std::move(*trace);
+        return r;
+      });
+
+  add_guarded(
       router, "POST", "/api/experiments",
       {"Run the paper's experiment: {parcours, trials: 1..100 (10), seed (1), human, max_sim_time_s}; trials "
        "use seeds seed..seed+trials-1",
@@ -271,14 +311,23 @@ void add_carry_routes(Router& router, CarryService& service) {
 
   add_guarded(
       router, "GET", "/api/experiments/{id}",
-      {"An experiment: its trials and Table I (per trial durations, mean, std, beside the paper's) so far",
-       {{200, "the experiment"}, {404, "no such experiment"}},
-       BodyKind::kNone},
+      {"An experiment: its trials (each with its result) and Table I (per trial durations, mean, std, "
+       "beside the paper's) so far; ?format=csv (or Accept: text/csv): Table I with every finished trial's "
+       "figures, one line per trial, then mean and std",
+       {{200, "the experiment, or text/csv"},
+        {400, "format is neither json nor csv"},
+        {404, "no such experiment"}},
+       BodyKind::kNone,
+       {"format"}},
       [s](const ApiRequest& request) {
         const std::int64_t id = parse_id(request, "experiment");
+        const ResponseFormat format = response_format(request);
         const auto e = s->store().experiment(id);
         if (!e)
           throw ApiError(404, "no experiment with id " + std::to_string(id), std::string(kProblemNotFound));
+        if (format == ResponseFormat::csv)
+          return csv_response(experiment_csv(*e, s->store().experiment_tasks(id)),
+                              "experiment-" + std::to_string(id) + ".csv");
         return ApiResponse::json(200, experiment_json(*e, s->store().experiment_tasks(id)));
       });
 

@@ -10,6 +10,7 @@
 #include "server/carry/telemetry_json.hpp"
 #include "sim/trial/experiment.hpp"
 #include "sim/trial/trial_json.hpp"
+#include "sim/trial/trial_trace.hpp"
 #include "sim/world/parcours.hpp"
 
 namespace cocarry::server {
@@ -471,6 +472,10 @@ void CarryService::run_task(std::int64_t id, const std::shared_ptr<std::atomic<b
   } else {
     state = result.success ? "succeeded" : "failed", error = result.failure;
   }
+  // The trace is stored before the task finishes: a client told of the finish finds it.
+  // An interrupted trial keeps none (it runs again on resume).
+  if (!stopping_ && !result.trace.empty()) store_.put_trace(id, sim::to_json(result.trace).dump());
+  result.trace = {};  // experiments keep their trials' results, not their traces
   if (task->experiment_id != 0 && !stopping_) {
     std::lock_guard lock(mutex_);
     if (auto it = experiment_results_.find(task->experiment_id); it != experiment_results_.end())
@@ -512,17 +517,8 @@ void CarryService::experiment_trial_finished(std::int64_t experiment_id) {
     }
   }
   const json request = json::parse(experiment->request_json);
-  json table = sim::to_json(sim::summarize_experiment(parcours_name(request), results));
-  table["finished"] = finished;
-  table["total"] = static_cast<int>(trials.size());
-  // Until every trial has its result, the rate over the finished ones is not the
-  // experiment's: it is given under its own name.
-  const bool complete = finished == static_cast<int>(trials.size());
-  table["complete"] = complete;
-  if (!complete) {
-    table["success_rate_of_finished"] = table["success_rate"];
-    table["success_rate"] = nullptr;
-  }
+  const json table = sim::table_one_json(sim::summarize_experiment(parcours_name(request), results), finished,
+                                         static_cast<int>(trials.size()));
   if (finished < static_cast<int>(trials.size())) {
     store_.update_experiment_result(experiment_id, table.dump());
     return;

@@ -38,6 +38,10 @@ CREATE TABLE IF NOT EXISTS tasks (
 );
 CREATE INDEX IF NOT EXISTS tasks_by_state ON tasks(state, id);
 CREATE INDEX IF NOT EXISTS tasks_by_experiment ON tasks(experiment_id, id);
+CREATE TABLE IF NOT EXISTS traces (
+  task_id INTEGER PRIMARY KEY REFERENCES tasks(id) ON DELETE CASCADE,
+  trace TEXT NOT NULL
+);
 CREATE TABLE IF NOT EXISTS parcours (
   name TEXT PRIMARY KEY,
   json TEXT NOT NULL,
@@ -332,7 +336,10 @@ bool Store::requeue_task(std::int64_t id) {
               "UPDATE tasks SET state = 'queued', phase = '', result = '', error = '', progress = 0, "
               "started_at = '', finished_at = '' WHERE id = ?1 AND state NOT IN ('queued', 'running')");
   s.bind(1, id).step();
-  return sqlite3_changes(impl_->db) > 0;
+  if (sqlite3_changes(impl_->db) == 0) return false;
+  Statement trace(impl_->db, "DELETE FROM traces WHERE task_id = ?1");
+  trace.bind(1, id).step();
+  return true;
 }
 
 bool Store::requeue_experiment(std::int64_t id) {
@@ -348,6 +355,20 @@ void Store::update_experiment_result(std::int64_t id, const std::string& result_
   std::lock_guard lock(impl_->mutex);
   Statement s(impl_->db, "UPDATE experiments SET result = ?2 WHERE id = ?1");
   s.bind(1, id).bind(2, result_json).step();
+}
+
+void Store::put_trace(std::int64_t task_id, const std::string& trace_json) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, "INSERT OR REPLACE INTO traces (task_id, trace) VALUES (?1, ?2)");
+  s.bind(1, task_id).bind(2, trace_json).step();
+}
+
+std::optional<std::string> Store::trace(std::int64_t task_id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, "SELECT trace FROM traces WHERE task_id = ?1");
+  s.bind(1, task_id);
+  if (!s.step()) return std::nullopt;
+  return s.text(0);
 }
 
 void Store::put_parcours(const std::string& name, const std::string& json_text) {

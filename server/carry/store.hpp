@@ -108,6 +108,11 @@ class Store {
   // Stores the partial result (Table I so far) of an experiment that is still running.
   void update_experiment_result(std::int64_t id, const std::string& result_json);
 
+  // A task's trace (sim::TrialTrace as JSON text), kept beside the task and deleted with
+  // it; put_trace replaces an earlier one (a resumed trial that ran again).
+  void put_trace(std::int64_t task_id, const std::string& trace_json);
+  std::optional<std::string> trace(std::int64_t task_id);
+
   // User parcours (PUT /api/parcours/{name}): the validated JSON text by name.
   void put_parcours(const std::string& name, const std::string& json_text);
   std::optional<std::string> parcours(const std::string& name);

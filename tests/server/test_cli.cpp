@@ -89,6 +89,9 @@ TEST(Cli, ErrorsAreOneLineWithTheReason) {
       {{"serve", "--model", ""}, "bad value for --model"},
       {{"run", "--parcours", "parcours1", "--model="}, "bad value for --model"},
       {{"experiment", "--parcours", "parcours1", "--data", ""}, "bad value for --data"},
+      {{"experiment", "--parcours", "parcours1", "--csv", ""}, "bad value for --csv"},
+      {{"experiment", "--parcours", "parcours1", "--csv"}, "--csv needs a value"},
+      {{"run", "--parcours", "parcours1", "--trace="}, "bad value for --trace"},
       {{"learn-model", "--views", "2"}, "got '2'"},
       {{"learn-model", "--views", "65"}, "got '65'"},
       {{"learn-model", "--out"}, "--out needs a value"},
@@ -132,9 +135,13 @@ TEST(Cli, TableModelStoreOptions) {
   auto p = parse({"run", "--parcours", "parcours1"});
   ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
   EXPECT_EQ(std::get<RunOptions>(p.options).store.path(), "data/table_model.bin");
-  p = parse({"experiment", "--parcours", "parcours2", "--data", "/d"});
+  p = parse({"experiment", "--parcours", "parcours2", "--data", "/d", "--csv", "t1.csv"});
   ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
   EXPECT_EQ(std::get<ExperimentOptions>(p.options).store.path(), "/d/table_model.bin");
+  EXPECT_EQ(std::get<ExperimentOptions>(p.options).csv_file, "t1.csv");
+  p = parse({"run", "--parcours", "parcours1", "--trace=run.csv"});
+  ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
+  EXPECT_EQ(std::get<RunOptions>(p.options).trace_file, "run.csv");
   p = parse({"record", "--parcours", "parcours1", "--out", "o", "--data", "/d", "--model=/m.bin"});
   ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
   EXPECT_EQ(std::get<RecordOptions>(p.options).store.path(), "/m.bin");

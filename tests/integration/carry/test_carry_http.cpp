@@ -2,7 +2,9 @@
 // API over HTTP only. Trials are kept short with the request field max_sim_time_s.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <boost/beast/websocket.hpp>
+#include <cmath>
 
 #include "tests/integration/carry/carry_http.hpp"
 
@@ -44,6 +46,10 @@ class CarryHttpTest : public ::testing::Test {
   std::unique_ptr<ServerProcess> server_;
 };
 
+struct PlanarPoint {
+  double x, y;
+};
+
 bool terminal(const json& state) { return state == "succeeded" || state == "failed" || state == "canceled"; }
 
 TEST_F(CarryHttpTest, FastCarryFinishes) {
@@ -61,11 +67,132 @@ TEST_F(CarryHttpTest, CancelRealtimeCarry) {
   ASSERT_EQ(wait_not(id, "queued").at("state"), "running");
   const json telemetry = request(port(), "GET", "/api/telemetry").json();
   EXPECT_EQ(telemetry.at("topic"), "telemetry");
+  const std::string trace = "/api/tasks/" + std::to_string(id) + "/trace";
+  const Reply running = request(port(), "GET", trace);
+  EXPECT_EQ(running.status, 409) << running.body;
+  EXPECT_EQ(running.content_type, "application/problem+json");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const Reply cancel = request(port(), "POST", "/api/tasks/" + std::to_string(id) + "/cancel");
   EXPECT_EQ(cancel.status, 200) << cancel.body;
   const json done = wait_not(id, "running");
   EXPECT_EQ(done.at("state"), "canceled");
   EXPECT_EQ(request(port(), "POST", "/api/tasks/" + std::to_string(id) + "/cancel").status, 409);
+  // The live robot's run has its trace too, up to its safe stop.
+  const Reply finished = request(port(), "GET", trace);
+  ASSERT_EQ(finished.status, 200) << finished.body;
+  EXPECT_GT(finished.json().at("rows"), 3);
+}
+
+// RFC 4180 lines of cells (quoted cells may hold commas and doubled quotes).
+std::vector<std::vector<std::string>> parse_csv(const std::string& text) {
+  std::vector<std::vector<std::string>> lines;
+  std::vector<std::string> cells(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"')
+        cells.back() += '"', ++i;
+      else if (c == '"')
+        quoted = false;
+      else
+        cells.back() += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      cells.emplace_back();
+    } else if (c == '\n') {
+      lines.push_back(std::move(cells));
+      cells.assign(1, "");
+    } else {
+      cells.back() += c;
+    }
+  }
+  return lines;
+}
+
+std::size_t index_of(const std::vector<std::string>& header, const std::string& name) {
+  const auto it = std::find(header.begin(), header.end(), name);
+  EXPECT_NE(it, header.end()) << name;
+  return static_cast<std::size_t>(it - header.begin());
+}
+
+TEST_F(CarryHttpTest, FinishedTaskTraceAsJsonAndCsvAndTheTaskListAsCsv) {
+  const std::int64_t id =
+      submit({{"parcours", "parcours1"}, {"seed", 1}, {"pace", "fast"}, {"max_sim_time_s", 8}});
+  wait_not(id, "queued");
+  const json task = wait_not(id, "running");
+  ASSERT_TRUE(terminal(task.at("state"))) << task.dump();
+  const double sim_time_s = task.at("result").at("sim_time_s");
+  const std::string target = "/api/tasks/" + std::to_string(id) + "/trace";
+
+  const Reply r = request(port(), "GET", target);
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.content_type, "application/json");
+  const json trace = r.json();
+  const int rows = trace.at("rows");
+  EXPECT_NEAR(rows, sim_time_s * 10 + 1, 1.5);  // 10 Hz of robot time
+  const json& names = trace.at("names");
+  for (const char* name : {"t_s", "phase", "robot_x_m", "robot_yaw_rad", "table_x_m", "tracked_x_m",
+                           "table_tracked", "human_x_m", "hand_dx_m", "cmd_vx_m_s", "human_force_n",
+                           "left_hand_force_n", "tracking_error_m", "track_lost"})
+    EXPECT_NE(std::find(names.begin(), names.end(), name), names.end()) << name;
+  const json& columns = trace.at("columns");
+  for (const json& name : names) EXPECT_EQ(columns.at(name.get<std::string>()).size(), rows) << name;
+  for (int i = 1; i < rows; ++i)
+    EXPECT_NEAR(columns["t_s"][i].get<double>() - columns["t_s"][i - 1].get<double>(), 0.1, 0.011);
+  // parcours1's robot starts near the origin of its room and the table beside it.
+  const PlanarPoint start{columns["robot_x_m"][0], columns["robot_y_m"][0]};
+  const PlanarPoint table{columns["table_x_m"][0], columns["table_y_m"][0]};
+  EXPECT_LT(std::hypot(start.x, start.y), 20.0);
+  EXPECT_LT(std::hypot(table.x - start.x, table.y - start.y), 5.0);
+  EXPECT_EQ(columns["phase"][0], task.at("result").at("phases")[0].at("phase"));
+
+  // CSV, asked for either way: the same rows, a header of names with units.
+  for (const auto& [query, headers] : {std::pair<std::string, Headers>{"?format=csv", {}},
+                                       std::pair<std::string, Headers>{"", {{"Accept", "text/csv"}}}}) {
+    const Reply csv = request(port(), "GET", target + query, "", "application/json", headers);
+    ASSERT_EQ(csv.status, 200) << query << csv.body;
+    EXPECT_EQ(csv.content_type, "text/csv; charset=utf-8");
+    EXPECT_NE(csv.header("Content-Disposition").find("task-" + std::to_string(id) + "-trace.csv"),
+              std::string::npos);
+    const auto lines = parse_csv(csv.body);
+    ASSERT_EQ(lines.size(), static_cast<std::size_t>(rows) + 1);
+    ASSERT_EQ(lines[0].size(), names.size());
+    for (std::size_t c = 0; c < names.size(); ++c) EXPECT_EQ(lines[0][c], names[c]);
+    const std::size_t x = index_of(lines[0], "robot_x_m"), phase = index_of(lines[0], "phase");
+    for (int i = 0; i < rows; ++i) {
+      ASSERT_EQ(lines[i + 1].size(), names.size()) << i;
+      EXPECT_DOUBLE_EQ(std::stod(lines[i + 1][x]), columns["robot_x_m"][i].get<double>());
+      EXPECT_EQ(lines[i + 1][phase], columns["phase"][i]);
+    }
+  }
+  const Reply bad = request(port(), "GET", target + "?format=xml");
+  EXPECT_EQ(bad.status, 400);
+  EXPECT_EQ(bad.json().at("field"), "format");
+  const Reply unknown = request(port(), "GET", "/api/tasks/999/trace");
+  EXPECT_EQ(unknown.status, 404);
+  EXPECT_EQ(unknown.content_type, "application/problem+json");
+
+  // The task list as CSV: one line per task, the result's figures beside.
+  const Reply list = request(port(), "GET", "/api/tasks?format=csv");
+  ASSERT_EQ(list.status, 200) << list.body;
+  const auto lines = parse_csv(list.body);
+  ASSERT_EQ(lines.size(), 2u);
+  const auto& header = lines[0];
+  ASSERT_EQ(lines[1].size(), header.size());
+  EXPECT_EQ(lines[1][index_of(header, "id")], std::to_string(id));
+  EXPECT_EQ(lines[1][index_of(header, "state")], task.at("state"));
+  EXPECT_EQ(lines[1][index_of(header, "parcours")], "parcours1");
+  EXPECT_EQ(lines[1][index_of(header, "seed")], "1");
+  EXPECT_EQ(lines[1][index_of(header, "pace")], "fast");
+  EXPECT_DOUBLE_EQ(std::stod(lines[1][index_of(header, "sim_time_s")]), sim_time_s);
+  EXPECT_DOUBLE_EQ(std::stod(lines[1][index_of(header, "peak_force_n")]),
+                   task.at("result").at("peak_force_n").get<double>());
+  EXPECT_EQ(
+      request(port(), "GET", "/api/tasks", "", "application/json", {{"Accept", "text/csv"}}).content_type,
+      "text/csv; charset=utf-8");
+  EXPECT_EQ(request(port(), "GET", "/api/tasks").content_type, "application/json");
 }
 
 // Connects to /ws (optionally sending a subscription), submits a realtime carry and
@@ -147,6 +274,35 @@ TEST_F(CarryHttpTest, ThreeTrialExperiment) {
   EXPECT_EQ(e.at("finished"), 3);
   EXPECT_EQ(e.at("table").at("trials"), 3);
   EXPECT_EQ(e.at("table").at("seeds"), json::array({5, 6, 7}));
+  ASSERT_EQ(e.at("trials").size(), 3u);
+  for (const json& trial : e.at("trials")) EXPECT_EQ(trial.at("result").at("seed"), trial.at("seed"));
+
+  // Table I as CSV: a line per trial, then mean and std, and the paper's for parcours1.
+  const Reply csv = request(port(), "GET", target + "?format=csv");
+  ASSERT_EQ(csv.status, 200) << csv.body;
+  const auto lines = parse_csv(csv.body);
+  ASSERT_EQ(lines.size(), 8u) << csv.body;  // header, 3 trials, mean, std, paper_mean, paper_std
+  const auto& header = lines[0];
+  for (int i = 0; i < 3; ++i) {
+    const auto& line = lines[i + 1];
+    ASSERT_EQ(line.size(), header.size());
+    const json& trial = e.at("trials")[i];
+    EXPECT_EQ(line[index_of(header, "task")], std::to_string(trial.at("id").get<int>()));
+    EXPECT_EQ(line[index_of(header, "seed")], std::to_string(trial.at("seed").get<int>()));
+    EXPECT_DOUBLE_EQ(std::stod(line[index_of(header, "sim_time_s")]),
+                     trial.at("result").at("sim_time_s").get<double>());
+  }
+  EXPECT_EQ(lines[4][0], "mean");
+  EXPECT_EQ(lines[5][0], "std");
+  EXPECT_EQ(lines[6][0], "paper_mean");
+  EXPECT_DOUBLE_EQ(std::stod(lines[6][index_of(header, "goal_s")]), 33.9);
+
+  // A trial is a task: its trace is there the same way.
+  const Reply trace = request(
+      port(), "GET", "/api/tasks/" + std::to_string(e.at("trials")[0].at("id").get<int>()) + "/trace");
+  ASSERT_EQ(trace.status, 200) << trace.body;
+  EXPECT_NEAR(trace.json().at("rows"), e.at("trials")[0].at("result").at("sim_time_s").get<double>() * 10 + 1,
+              1.5);
 }
 
 TEST_F(CarryHttpTest, HistorySurvivesRestart) {
