@@ -51,11 +51,16 @@ expect() { grep -Eq -- "$1" "$work/out.txt" || fail "expected output matching: $
 expect '^\{"status":"ok"'                                        # health
 expect '^\{"id":1,"state":"(queued|running)"'                    # the submitted fast carry
 expect '^\{"state":"succeeded","phase":"done","success":true'     # ... polled to its end
+expect '^\{"rows":[0-9]{3,},"rate_hz":10,"names":\["t_s","phase"'  # ... its trace
+expect '^t_s,phase,robot_x_m,robot_y_m,robot_yaw_rad,robot_vx_m_s$' # ... as CSV
 expect '^\{"id":2,"state":"(queued|running)"'                    # the realtime carry
 expect '^\{"id":2,"state":"canceled"'                            # ... canceled
 expect '^409$'                                                   # ... a second cancel
 expect '^\{"id":1,"state":"succeeded","finished":3,"total":3'    # the experiment
 expect '^\{"trials":3,"successes":3,"columns":\['                 # ... its Table I
+expect '^row,seed,success,failure_cause,waypoint_s,goal_s$'       # ... as CSV
+expect '^mean,,,,[0-9.]+,[0-9.]+$'
+expect '^id,type,state,phase,parcours,seed$'                     # the task list as CSV
 # Nothing left running: a clean shutdown.
 kill -TERM "$pid"
 wait "$pid" || fail "the server exited with status $? on SIGTERM"
