@@ -218,10 +218,10 @@ int run_generate_parcours_command(const GenerateParcoursOptions& options) {
 }
 
 int run_trial_command(const RunOptions& options) {
+  if (!options.trace_file.empty() && !writable_later("--trace", options.trace_file)) return 2;
   sim::TrialConfig config;
   if (!load(options.parcours, config.parcours)) return 2;
   if (!load_robot_knowledge(options.store, config)) return 2;
-  if (!options.trace_file.empty() && !writable_later("--trace", options.trace_file)) return 2;
   config.seed = options.seed;
   config.render_threads = 2;
   if (options.trace_file.empty()) config.trace_rate_hz = 0;
@@ -236,6 +236,7 @@ int run_trial_command(const RunOptions& options) {
 }
 
 int run_experiment_command(const ExperimentOptions& options) {
+  if (!options.csv_file.empty() && !writable_later("--csv", options.csv_file)) return 2;
   sim::ExperimentSpec spec;
   if (!options.generated_difficulty.empty())
     spec.generated = sim::GeneratedParcoursSpec{*sim::difficulty_from_string(options.generated_difficulty),
@@ -254,7 +255,6 @@ int run_experiment_command(const ExperimentOptions& options) {
   spec.trials = options.trials;
   spec.threads = options.threads;
   spec.trial.trace_rate_hz = 0;  // the results are what an experiment keeps
-  if (!options.csv_file.empty() && !writable_later("--csv", options.csv_file)) return 2;
   const bool tty = isatty(fileno(stderr));
   int failed = 0;
   auto progress = [&](const sim::TrialResult& r, int finished, int total) {

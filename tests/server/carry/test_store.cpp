@@ -126,6 +126,27 @@ TEST_F(StoreTest, ExperimentPartialResultKeepsState) {
   EXPECT_EQ(e->result_json, R"({"successes":1})");
 }
 
+TEST_F(StoreTest, TracesSurviveReopenAreReplacedAndGoWhenTheTaskIsRequeued) {
+  std::int64_t id = 0, other = 0;
+  {
+    Store store(dir_);
+    id = store.create_task("carry", "{}").id;
+    other = store.create_task("carry", "{}").id;
+    EXPECT_FALSE(store.trace(id).has_value());
+    store.put_trace(id, R"({"rows":1})");
+    store.put_trace(id, R"({"rows":2})");
+    store.put_trace(other, R"({"rows":3})");
+    ASSERT_TRUE(store.mark_running(id));
+    ASSERT_TRUE(store.finish_task(id, "failed", "{}", "x"));
+  }
+  Store store(dir_);
+  EXPECT_EQ(store.trace(id).value_or(""), R"({"rows":2})");
+  // A trial run again (resume) starts without its earlier trace.
+  ASSERT_TRUE(store.requeue_task(id));
+  EXPECT_FALSE(store.trace(id).has_value());
+  EXPECT_EQ(store.trace(other).value_or(""), R"({"rows":3})");
+}
+
 TEST_F(StoreTest, UnopenableDatabaseNamesTheFile) {
   std::filesystem::create_directories(dir_ / "cocarry.sqlite3");  // a folder where the file should be
   try {
