@@ -1,7 +1,9 @@
 // Browser test of the dashboard: Debian's chromium, driven by playwright-core, against the
 // real `cocarry serve` (free port, temporary --data). It loads the page, starts a fast
 // carry and watches its phases change, starts a realtime carry and watches the map,
-// camera images and surfels update live, cancels it, runs a small population experiment
+// camera images and surfels update live, cancels it, opens the finished fast carry with its
+// trace on a map of its own and its signals plotted and scrubs through it, runs a small
+// population experiment
 // and checks its histograms beside Table I, checks that the console stayed
 // clean (so the server's Content-Security-Policy admits everything the page does), then
 // restarts the server and waits for the page to reconnect by itself. Last, against a
@@ -207,6 +209,59 @@ async function main() {
     // The finished task's timeline comes from its result (robot time).
     const segments = await page.$$eval("#timeline > div", (d) => d.length);
     if (segments < 1) throw new Error("no phase timeline");
+  });
+
+  await check("a finished fast task opens on its own map with its trace and signals, scrubbable in time", async () => {
+    // The fast carry of step 3 has finished by now (or soon).
+    for (const until = Date.now() + 300 * SECOND; ;) {
+      const st = await page.evaluate(async (id) => (await (await fetch(`/api/tasks/${id}`)).json()).state, fastId);
+      if (st !== "queued" && st !== "running") break;
+      if (Date.now() > until) throw new Error(`fast task ${fastId} still ${st}`);
+      await page.waitForTimeout(1000);
+    }
+    await page.waitForFunction((id) => {
+      const row = document.querySelector(`#history tr[data-id="${id}"]`);
+      return row && !/queued|running/.test(row.children[1].textContent);
+    }, fastId, { timeout: 30 * SECOND, polling: 500 });
+    await page.click(`#history tr[data-id="${fastId}"]`);
+    await waitState((id) => { const r = window.cocarry.state.replay; return r.task === id && r.rows > 10; },
+                    "the replay shows the fast task", 30, fastId);
+    await page.locator("#panel-replay").scrollIntoViewIfNeeded();
+    await page.waitForTimeout(300);
+    const drawn = await page.evaluate(() => {
+      // Pixels that are not the canvas' background (#0c0f13) nor transparent.
+      const lit = (id) => {
+        const c = document.getElementById(id);
+        const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+        let n = 0;
+        for (let i = 0; i < d.length; i += 4) if (d[i + 3] > 0 && d[i] + d[i + 1] + d[i + 2] > 90) n++;
+        return n;
+      };
+      return { state: window.cocarry.state.replay, map: lit("replay-map"), plots: lit("replay-plots"),
+               mapPoints: Number(document.getElementById("replay-map").dataset.tracePoints),
+               plotPoints: Number(document.getElementById("replay-plots").dataset.points),
+               time: document.getElementById("replay-time").textContent };
+    });
+    log(`  replay: ${JSON.stringify(drawn)}`);
+    const rows = drawn.state.rows;
+    // Robot, human and true table paths have a point per row; the plots nine series.
+    if (!(drawn.mapPoints >= 3 * rows && drawn.map > 2000)) throw new Error(`map trace not drawn: ${JSON.stringify(drawn)}`);
+    if (!(drawn.plotPoints >= 8 * rows && drawn.plots > 2000)) throw new Error(`plots not drawn: ${JSON.stringify(drawn)}`);
+    // Scrubbing moves the cursor on the map and the plots.
+    const half = Math.floor(rows / 2);
+    await page.evaluate((v) => {
+      const s = document.getElementById("replay-slider");
+      s.value = String(v);
+      s.dispatchEvent(new Event("input"));
+    }, half);
+    await waitState((v) => window.cocarry.state.replay.cursor === v, "the cursor follows the slider", 5, half);
+    const time = await page.textContent("#replay-time");
+    const expected = (half / 10).toFixed(1);
+    if (!time.startsWith(`${expected} s`) && !time.startsWith(`${(half / 10 + 0.1).toFixed(1)} s`))
+      throw new Error(`cursor time '${time}', expected about ${expected} s`);
+    log(`  at row ${half}: ${time}`);
+    await page.screenshot({ path: join(out, "dashboard-replay.png") });
+    await page.evaluate(() => window.scrollTo(0, 0));
   });
 
   await check("a population experiment shows its spread as histograms beside Table I", async () => {

@@ -63,3 +63,16 @@ export async function getBitmap(path) {
   if (!response.ok) throw new ApiError(response.status, null);
   return createImageBitmap(await response.blob());
 }
+
+// Fetches text (a CSV export) and hands it to the browser as a download named `filename`.
+export async function downloadText(path, filename) {
+  const text = await parse(await authorizedFetch(path, { cache: "no-store" }));
+  const url = URL.createObjectURL(new Blob([text], { type: "text/csv" }));
+  const a = document.createElement("a");
+  a.href = url;
+  a.download = filename;
+  document.body.appendChild(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 1000);
+}

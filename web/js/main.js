@@ -8,6 +8,7 @@ import { ActivationHeatmap } from "./compliance.js";
 import { Plots, WINDOW_S } from "./plots.js";
 import { SurfelView } from "./surfels.js";
 import { TaskPanel, setPhaseSchema } from "./tasks.js";
+import { TaskReplay } from "./replay.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -28,7 +29,11 @@ const tasks = new TaskPanel({
   expMsg: $("exp-msg"), curId: $("cur-id"), curState: $("cur-state"), curDetail: $("cur-detail"),
   curProgress: $("cur-progress"), timeline: $("timeline"), timelineLegend: $("timeline-legend"),
   history: $("history"), histTotal: $("hist-total"), t1Id: $("t1-id"), t1Title: $("t1-title"), t1Body: $("t1-body"),
-}, { onParcours: (p) => map.setParcours(p) });
+}, { onParcours: (p) => map.setParcours(p), onSelect: (task) => replay.show(task) });
+const replay = new TaskReplay({
+  title: $("replay-title"), map: $("replay-map"), mapTitle: $("replay-map-title"), plots: $("replay-plots"),
+  slider: $("replay-slider"), time: $("replay-time"), csv: $("replay-csv"),
+}, (ref) => tasks.loadParcours(ref));
 
 const header = { conn: $("conn"), task: $("hdr-task"), phase: $("hdr-phase"), time: $("hdr-time"),
                  tracker: $("hdr-tracker"), version: $("hdr-version") };
@@ -69,6 +74,7 @@ async function loadStatic() {
   header.version.textContent = version.version;
   setPhaseSchema(schema);
   map.setRobot(robot);
+  replay.setRobot(robot);
   plots.build(robot);
   heat.setNames(robot.arms.joints, robot.arms.task_dims);
   await tasks.init();
@@ -107,6 +113,7 @@ window.cocarry = {
       phaseChanges: tasks.phaseChanges,
       phases: tasks.phases.map((p) => p.phase),
       current: tasks.current ? { id: tasks.current.id, state: tasks.current.state, phase: tasks.current.phase } : null,
+      replay: replay.state,
     };
   },
 };

@@ -55,8 +55,10 @@ class Trail {
 }
 
 export class MapView {
-  constructor(canvas, titleEl) {
+  // idleText: what the map says while it has nothing to show.
+  constructor(canvas, titleEl, { idleText = "live robot idle: start a realtime carry to watch it" } = {}) {
     this.canvas = canvas;
+    this.idleText = idleText;
     this.titleEl = titleEl;
     this.ctx = canvas.getContext("2d");
     this.parcours = null;
@@ -67,6 +69,9 @@ export class MapView {
     this.task = null;
     this.dirty = true;
     this.updates = 0;    // telemetry messages drawn (the browser test reads it)
+    this.trace = null;   // a finished task's trace (GET /api/tasks/{id}/trace), drawn instead of live
+    this.cursor = 0;     // its row shown
+    this.tracePoints = 0;  // path points drawn from the trace (the browser test reads it)
     this.colors = {
       robot: css("--robot"), tableTrue: css("--table-true"), tableTracked: css("--table-tracked"),
       human: css("--human"), person: css("--person"), goal: css("--goal"), bad: css("--bad"),
@@ -124,7 +129,22 @@ export class MapView {
     this.dirty = true;
   }
 
+  // Shows a finished task's trace: the paths of the robot, the table (true and tracked)
+  // and the human, and everything at row `cursor` (setCursor). A map with a trace ignores
+  // live telemetry.
+  setTrace(trace) {
+    this.trace = trace;
+    this.cursor = 0;
+    this.dirty = true;
+  }
+
+  setCursor(row) {
+    this.cursor = row;
+    this.dirty = true;
+  }
+
   update(t) {
+    if (this.trace) return;
     if (t.idle) { this.t = null; this.dirty = true; return; }
     if (t.task !== this.task) this.reset(t.task);
     this.t = t;
@@ -182,13 +202,17 @@ export class MapView {
     ctx.setTransform(dpr * scale, 0, 0, -dpr * scale, dpr * ox, dpr * oy);
     this.drawGrid(b);
     if (this.parcours) this.drawParcours(this.parcours);
-    this.drawTrails();
-    if (this.t) this.drawLive(this.t);
+    if (this.trace) {
+      this.drawTrace(this.trace, this.cursor);
+    } else {
+      this.drawTrails();
+      if (this.t) this.drawLive(this.t);
+    }
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
     this.drawScaleBar(w, h, scale);
     if (this.parcours) this.drawLabels(ox, oy, scale);
-    if (!this.t) {
-      const text = this.parcours ? "live robot idle: start a realtime carry to watch it" : "no parcours";
+    if (!this.t && !this.trace) {
+      const text = this.parcours ? this.idleText : "no parcours";
       ctx.font = "12px system-ui, sans-serif";
       ctx.textAlign = "left";
       ctx.fillStyle = "rgba(12,15,19,0.85)";
@@ -370,40 +394,9 @@ export class MapView {
     // Table, true and tracked.
     this.drawTable(t.table.true, colors.tableTrue, [], 2);
     if (t.table.tracked) this.drawTable(compose(base, t.table.estimated_base), colors.tableTracked, [5, 3], 1.5);
-    // Robot footprint, heading and drive pairs.
-    const geo = this.robot ? this.robot.base : { length_m: 0.6, width_m: 0.45, drives_m: [[0.22, 0.16], [0.22, -0.16], [-0.22, 0.16], [-0.22, -0.16]] };
-    ctx.save();
-    ctx.translate(base.x, base.y);
-    ctx.rotate(base.yaw);
-    ctx.fillStyle = "rgba(78,161,255,0.15)";
-    ctx.strokeStyle = colors.robot;
-    this.line(2);
-    ctx.fillRect(-geo.length_m / 2, -geo.width_m / 2, geo.length_m, geo.width_m);
-    ctx.strokeRect(-geo.length_m / 2, -geo.width_m / 2, geo.length_m, geo.width_m);
-    ctx.beginPath();
-    ctx.moveTo(0, 0); ctx.lineTo(geo.length_m / 2 + 0.15, 0);
-    ctx.moveTo(geo.length_m / 2 + 0.15, 0); ctx.lineTo(geo.length_m / 2 + 0.07, 0.05);
-    ctx.moveTo(geo.length_m / 2 + 0.15, 0); ctx.lineTo(geo.length_m / 2 + 0.07, -0.05);
-    ctx.stroke();
-    const steering = t.wheels.steering_rad || [];
-    ctx.fillStyle = colors.text;
-    geo.drives_m.forEach(([x, y], i) => {
-      ctx.save();
-      ctx.translate(x, y);
-      ctx.rotate(steering[i] || 0);
-      ctx.fillRect(-0.06, -0.025, 0.12, 0.05);
-      ctx.restore();
-    });
-    ctx.restore();
-    // Human.
-    const hu = t.human.true;
+    this.drawRobot(base, t.wheels.steering_rad || []);
+    this.drawHuman(t.human.true);
     const r = this.robot ? this.robot.human.radius_m : 0.25;
-    ctx.strokeStyle = colors.human;
-    ctx.fillStyle = "rgba(219,97,162,0.18)";
-    this.line(2);
-    ctx.beginPath(); ctx.arc(hu.x, hu.y, r, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
-    ctx.beginPath(); ctx.moveTo(hu.x, hu.y);
-    ctx.lineTo(hu.x + Math.cos(hu.yaw) * r * 1.4, hu.y + Math.sin(hu.yaw) * r * 1.4); ctx.stroke();
     // Passers-by (true), smaller and without fill.
     ctx.strokeStyle = colors.human;
     this.line(1.5);
@@ -424,10 +417,91 @@ export class MapView {
       const [vx, vy] = rot(T_world_odom.yaw, p.vx, p.vy);
       ctx.beginPath(); ctx.moveTo(q.x, q.y); ctx.lineTo(q.x + vx, q.y + vy); ctx.stroke();
     }
-    // Collisions.
+    this.drawCollisions(this.collisions);
+  }
+
+  // A finished task: its paths in full, the poses at row `row`, its collisions.
+  drawTrace(trace, row) {
+    const { ctx, colors } = this;
+    const c = trace.columns;
+    const n = trace.rows;
+    const path = (xs, ys, color, dash) => {
+      ctx.strokeStyle = color;
+      ctx.globalAlpha = 0.6;
+      this.line(1.5);
+      this.dash(dash);
+      ctx.beginPath();
+      let pen = false, points = 0;
+      for (let i = 0; i < n; i++) {
+        if (xs[i] === null || ys[i] === null) { pen = false; continue; }  // not tracked then
+        if (pen) ctx.lineTo(xs[i], ys[i]); else ctx.moveTo(xs[i], ys[i]);
+        pen = true;
+        points++;
+      }
+      ctx.stroke();
+      ctx.globalAlpha = 1;
+      this.dash([]);
+      return points;
+    };
+    this.tracePoints = path(c.robot_x_m, c.robot_y_m, colors.robot, []) +
+      path(c.human_x_m, c.human_y_m, colors.human, []) +
+      path(c.table_x_m, c.table_y_m, colors.tableTrue, []) +
+      path(c.tracked_x_m, c.tracked_y_m, colors.tableTracked, [3, 3]);
+    this.canvas.dataset.tracePoints = String(this.tracePoints);
+    if (!n) return;
+    const i = Math.max(0, Math.min(n - 1, row));
+    const pose = (prefix) => ({ x: c[`${prefix}_x_m`][i], y: c[`${prefix}_y_m`][i], yaw: c[`${prefix}_yaw_rad`][i] });
+    this.drawTable(pose("table"), colors.tableTrue, [], 2);
+    if (c.table_tracked[i] === 1 && c.tracked_x_m[i] !== null) this.drawTable(pose("tracked"), colors.tableTracked, [5, 3], 1.5);
+    this.drawRobot(pose("robot"), []);
+    this.drawHuman(pose("human"));
+    this.drawCollisions(this.collisions);
+  }
+
+  // Robot footprint, heading and drive pairs (steering angles per pair, rad).
+  drawRobot(base, steering) {
+    const { ctx, colors } = this;
+    const geo = this.robot ? this.robot.base : { length_m: 0.6, width_m: 0.45, drives_m: [[0.22, 0.16], [0.22, -0.16], [-0.22, 0.16], [-0.22, -0.16]] };
+    ctx.save();
+    ctx.translate(base.x, base.y);
+    ctx.rotate(base.yaw);
+    ctx.fillStyle = "rgba(78,161,255,0.15)";
+    ctx.strokeStyle = colors.robot;
+    this.line(2);
+    ctx.fillRect(-geo.length_m / 2, -geo.width_m / 2, geo.length_m, geo.width_m);
+    ctx.strokeRect(-geo.length_m / 2, -geo.width_m / 2, geo.length_m, geo.width_m);
+    ctx.beginPath();
+    ctx.moveTo(0, 0); ctx.lineTo(geo.length_m / 2 + 0.15, 0);
+    ctx.moveTo(geo.length_m / 2 + 0.15, 0); ctx.lineTo(geo.length_m / 2 + 0.07, 0.05);
+    ctx.moveTo(geo.length_m / 2 + 0.15, 0); ctx.lineTo(geo.length_m / 2 + 0.07, -0.05);
+    ctx.stroke();
+    ctx.fillStyle = colors.text;
+    geo.drives_m.forEach(([x, y], i) => {
+      ctx.save();
+      ctx.translate(x, y);
+      ctx.rotate(steering[i] || 0);
+      ctx.fillRect(-0.06, -0.025, 0.12, 0.05);
+      ctx.restore();
+    });
+    ctx.restore();
+  }
+
+  drawHuman(hu) {
+    const { ctx, colors } = this;
+    const r = this.robot ? this.robot.human.radius_m : 0.25;
+    ctx.strokeStyle = colors.human;
+    ctx.fillStyle = "rgba(219,97,162,0.18)";
+    this.line(2);
+    ctx.beginPath(); ctx.arc(hu.x, hu.y, r, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
+    ctx.beginPath(); ctx.moveTo(hu.x, hu.y);
+    ctx.lineTo(hu.x + Math.cos(hu.yaw) * r * 1.4, hu.y + Math.sin(hu.yaw) * r * 1.4); ctx.stroke();
+  }
+
+  drawCollisions(collisions) {
+    const { ctx, colors } = this;
     ctx.strokeStyle = colors.bad;
     this.line(2.5);
-    for (const c of this.collisions) {
+    for (const c of collisions) {
       const d = 0.12;
       ctx.beginPath();
       ctx.moveTo(c.x - d, c.y - d); ctx.lineTo(c.x + d, c.y + d);

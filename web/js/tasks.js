@@ -30,9 +30,10 @@ function parcoursName(request) {
 }
 
 export class TaskPanel {
-  constructor(els, { onParcours }) {
+  constructor(els, { onParcours, onSelect = () => {} }) {
     this.els = els;
     this.onParcours = onParcours;  // (parcours object) when the shown parcours changes
+    this.onSelect = onSelect;      // (task) when the user picks a task in the list
     this.current = null;           // the task record shown
     this.phases = [];              // [{phase, start, end}] of the current task
     // Where the phase times come from: "wall" (task events), "live" (telemetry, robot
@@ -51,7 +52,7 @@ export class TaskPanel {
     els.carryParcours.addEventListener("change", () => { if (!this.liveTask) this.showParcours(els.carryParcours.value); });
     els.history.addEventListener("click", (e) => {
       const row = e.target.closest("tr[data-id]");
-      if (row) this.select(Number(row.dataset.id));
+      if (row) this.select(Number(row.dataset.id), true);
     });
     els.t1Id.addEventListener("change", () => { const id = Number(els.t1Id.value); if (id > 0) this.watchExperiment(id); });
   }
@@ -150,8 +151,13 @@ export class TaskPanel {
     this.applyTask(task);
   }
 
-  async select(id) {
-    try { this.setCurrent(await getJson(`/api/tasks/${id}`)); } catch (e) { this.message("carry", e.message, true); }
+  // byUser: picked in the list (the finished task also opens in the replay panel).
+  async select(id, byUser = false) {
+    try {
+      const task = await getJson(`/api/tasks/${id}`);
+      this.setCurrent(task);
+      if (byUser) this.onSelect(task);
+    } catch (e) { this.message("carry", e.message, true); }
     for (const tr of this.els.history.querySelectorAll("tr")) tr.classList.toggle("sel", Number(tr.dataset.id) === id);
   }
 
@@ -451,7 +457,7 @@ function renderPopulation(root, table) {
 
 // A canvas sized to its CSS box (or defaultWidth x 150) at the device's pixel ratio, for
 // drawing in CSS pixels.
-function chartContext(canvas, defaultWidth) {
+export function chartContext(canvas, defaultWidth) {
   const dpr = window.devicePixelRatio || 1;
   const w = canvas.clientWidth || defaultWidth, h = canvas.clientHeight || 150;
   canvas.width = Math.round(w * dpr); canvas.height = Math.round(h * dpr);
