@@ -277,10 +277,10 @@ void add_carry_routes(Router& router, CarryService& service) {
                                   "; its trace is served once it has finished");
         std::optional<std::string> trace = s->store().trace(id);
         if (!trace)
-          throw ApiError(
-              404,
-              "task " + std::to_string(id) + " has no trace (it " + task->state + " before its trial ran)",
-              std::string(kProblemNotFound));
+          throw ApiError(404,
+                         "task " + std::to_string(id) + " (" + task->state +
+                             ") has no trace: it ended before its trial ran, or ran before traces were kept",
+                         std::string(kProblemNotFound));
         if (format == ResponseFormat::csv)
           return csv_response(trace_csv(*trace), "task-" + std::to_string(id) + "-trace.csv");
         ApiResponse r;

@@ -71,6 +71,12 @@ TEST_F(CarryHttpTest, CancelRealtimeCarry) {
   const Reply running = request(port(), "GET", trace);
   EXPECT_EQ(running.status, 409) << running.body;
   EXPECT_EQ(running.content_type, "application/problem+json");
+  // A second realtime carry waits for the live robot; canceled there, it never ran.
+  const std::int64_t waiting = submit({{"parcours", "parcours1"}, {"pace", "realtime"}});
+  EXPECT_EQ(request(port(), "POST", "/api/tasks/" + std::to_string(waiting) + "/cancel").status, 200);
+  const Reply never = request(port(), "GET", "/api/tasks/" + std::to_string(waiting) + "/trace");
+  EXPECT_EQ(never.status, 404) << never.body;
+  EXPECT_NE(never.body.find("has no trace"), std::string::npos) << never.body;
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const Reply cancel = request(port(), "POST", "/api/tasks/" + std::to_string(id) + "/cancel");
   EXPECT_EQ(cancel.status, 200) << cancel.body;
