@@ -33,6 +33,7 @@ TrialTrace make_trial_trace(double rate_hz, std::size_t rows) {
   for (const TraceColumnInfo& c : kTraceColumns) trace.columns.emplace_back(c.name);
   trace.values.reserve(rows * kTraceColumnCount);
   trace.phases.reserve(rows);
+  trace.phase_names.reserve(32);  // more than the carry has phases: a new one does not reallocate
   return trace;
 }
 
