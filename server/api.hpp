@@ -19,6 +19,7 @@ struct ApiRequest {
   std::map<std::string, std::string> params;  ///< "{id}" segments of the route pattern
   std::map<std::string, std::string> query;   ///< decoded query parameters
   nlohmann::json body;                        ///< parsed JSON body (null when the route takes none)
+  std::string accept;                         ///< the Accept header field, as sent ("" if none)
 };
 
 /// The versioned prefix of every API route; "/api/..." is kept as its alias.

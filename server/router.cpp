@@ -171,6 +171,7 @@ ApiResponse Router::dispatch(const RawRequest& request, std::string* route) cons
                                 m.route->pattern + " takes " + (takes.empty() ? "none" : takes),
                             path, name);
   }
+  api.accept = std::string(request.accept);
 
   if (m.route->doc.body == BodyKind::kJson) {
     if (!is_json_media_type(request.content_type)) {

@@ -127,6 +127,11 @@ class Store {
   // Queued or running tasks whose request names the stored parcours `name`, oldest first.
   std::vector<std::int64_t> unfinished_tasks_using_parcours(const std::string& name);
 
+  // A task's trace (sim::TrialTrace as JSON text), kept beside the task and deleted with
+  // it; put_trace replaces an earlier one (a resumed trial that ran again).
+  void put_trace(std::int64_t task_id, const std::string& trace_json);
+  std::optional<std::string> trace(std::int64_t task_id);
+
   // User parcours (PUT /api/parcours/{name}): the validated JSON text by name.
   void put_parcours(const std::string& name, const std::string& json_text);
   std::optional<std::string> parcours(const std::string& name);
