@@ -93,6 +93,44 @@ TumWriter::TumWriter(const std::filesystem::path& dir) : dir_(dir) {
   object_txt_ = open_text(
       dir / "object_groundtruth.txt",
       "# ground truth: table frame in the camera optical frame\n# timestamp tx ty tz qx qy qz qw\n");
+  std::ofstream marker(dir / kTumIncompleteMarker);
+  marker << "this sequence is incomplete: its recording is under way or was interrupted\n";
+  if (!marker.flush())
+    throw std::runtime_error("TumWriter: cannot write " + (dir / kTumIncompleteMarker).string());
+}
+
+void TumWriter::finish() {
+  std::error_code ec;
+  std::filesystem::remove(dir_ / kTumIncompleteMarker, ec);
+  if (ec) throw std::runtime_error("TumWriter: cannot remove " + (dir_ / kTumIncompleteMarker).string());
+}
+
+void write_tum_calibration(const std::filesystem::path& dir, const TumCalibration& c) {
+  const CameraIntrinsics& k = c.intrinsics;
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%.6f %.6f %.6f %.6f %d %d %.1f\n", k.fx, k.fy, k.cx, k.cy, k.width,
+                k.height, c.depth_scale);
+  std::ofstream f = open_text(dir / kTumCalibrationFile,
+                              "# camera of rgb/ and depth/: pinhole, registered, no distortion\n"
+                              "# fx fy cx cy [px] width height [px] depth_scale [PNG units per metre]\n");
+  f << buf;
+  if (!f.flush()) throw std::runtime_error("TumWriter: cannot write " + (dir / kTumCalibrationFile).string());
+}
+
+std::optional<TumCalibration> read_tum_calibration(const std::filesystem::path& dir) {
+  const std::filesystem::path p = dir / kTumCalibrationFile;
+  std::error_code ec;
+  if (!std::filesystem::exists(p, ec)) return std::nullopt;
+  const std::vector<std::string> lines = data_lines(p);
+  TumCalibration c;
+  CameraIntrinsics& k = c.intrinsics;
+  std::istringstream s(lines.empty() ? std::string() : lines.front());
+  if (lines.size() != 1 || !(s >> k.fx >> k.fy >> k.cx >> k.cy >> k.width >> k.height >> c.depth_scale) ||
+      !(k.fx > 0 && k.fy > 0 && k.width > 0 && k.height > 0 && c.depth_scale > 0))
+    throw std::runtime_error(
+        "read_tum_calibration: " + p.string() +
+        ": expected one line 'fx fy cx cy width height depth_scale' with positive values");
+  return c;
 }
 
 void TumWriter::write(const RgbdFrame& frame, const Eigen::Isometry3d& T_world_camera,
@@ -111,11 +149,20 @@ void TumWriter::write(const RgbdFrame& frame, const Eigen::Isometry3d& T_world_c
     const double v = std::round(static_cast<double>(frame.depth_m[i]) * kTumDepthScale);
     depth16_[i] = static_cast<std::uint16_t>(std::clamp(v, 0.0, 65535.0));
   }
+  if (frames_ == 0) write_tum_calibration(dir_, {frame.intrinsics, kTumDepthScale});
   const std::string name = stamp_name(frame.stamp_s) + ".png";
   const cv::Mat bgr(h, w, CV_8UC3, bgr_.data());
   const cv::Mat depth(h, w, CV_16UC1, depth16_.data());
-  if (!cv::imwrite((dir_ / "rgb" / name).string(), bgr) ||
-      !cv::imwrite((dir_ / "depth" / name).string(), depth))
+  // Under a temporary name first: a process killed mid-write leaves no image that looks whole.
+  auto write_image = [&](const char* folder, const cv::Mat& image) {
+    const std::filesystem::path final_path = dir_ / folder / name;
+    const std::filesystem::path partial = dir_ / folder / ("partial-" + name);
+    std::error_code ec;
+    if (!cv::imwrite(partial.string(), image)) return false;
+    std::filesystem::rename(partial, final_path, ec);
+    return !ec;
+  };
+  if (!write_image("rgb", bgr) || !write_image("depth", depth))
     throw std::runtime_error("TumWriter: cannot write images to " + dir_.string());
   rgb_txt_ << stamp_name(frame.stamp_s) << " rgb/" << name << "\n";
   depth_txt_ << stamp_name(frame.stamp_s) << " depth/" << name << "\n";
@@ -131,6 +178,9 @@ TumSequence read_tum_sequence(const std::filesystem::path& dir) {
   s.depth = read_list(dir / "depth.txt");
   s.groundtruth = read_poses(dir / "groundtruth.txt");
   s.object_groundtruth = read_poses(dir / "object_groundtruth.txt");
+  s.calibration = read_tum_calibration(dir);
+  std::error_code ec;
+  s.incomplete = std::filesystem::exists(dir / kTumIncompleteMarker, ec);
   return s;
 }
 
@@ -164,6 +214,7 @@ std::size_t record_sequence(Scene& scene, RgbdRenderer& renderer, const RecordSt
     if (s.T_world_object) T_camera_object = s.T_world_camera.inverse() * *s.T_world_object;
     writer.write(frame, s.T_world_camera, T_camera_object);
   }
+  writer.finish();
   return writer.frames_written();
 }
 

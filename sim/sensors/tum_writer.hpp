@@ -5,7 +5,13 @@
 //   rgb.txt, depth.txt   "timestamp filename" per frame
 //   groundtruth.txt      "timestamp tx ty tz qx qy qz qw": the camera's pose in the world
 //   object_groundtruth.txt  same format: the table's pose in the camera frame
-// Text files start with '#' comment lines, as in the TUM sequences.
+//   calibration.txt      "fx fy cx cy width height depth_scale" of the images (pinhole,
+//                        registered colour and depth, no distortion)
+//   INCOMPLETE           present while the recording is under way or when it was cut
+//                        short; removed by TumWriter::finish()
+// Text files start with '#' comment lines, as in the TUM sequences. A list line is
+// written only once its image is complete on disk (written under a temporary name, then
+// renamed), so the lists name exactly the frames present, also after a crash.
 
 #include <cstdint>
 #include <filesystem>
@@ -24,16 +30,22 @@
 namespace cocarry::sim {
 
 inline constexpr double kTumDepthScale = 5000.0;  // PNG units per metre
+inline constexpr const char* kTumIncompleteMarker = "INCOMPLETE";
+inline constexpr const char* kTumCalibrationFile = "calibration.txt";
 
 class TumWriter {
  public:
-  // Creates dir, dir/rgb and dir/depth; throws std::runtime_error with the path if it
-  // cannot.
+  // Creates dir, dir/rgb and dir/depth and the INCOMPLETE marker; throws
+  // std::runtime_error with the path if it cannot.
   explicit TumWriter(const std::filesystem::path& dir);
   // Writes one frame with its ground truth; T_camera_object is omitted from
-  // object_groundtruth.txt when the object is not known.
+  // object_groundtruth.txt when the object is not known. The first frame's intrinsics go
+  // to calibration.txt (every frame of a sequence must have the same ones).
   void write(const RgbdFrame& frame, const Eigen::Isometry3d& T_world_camera,
              const std::optional<Eigen::Isometry3d>& T_camera_object);
+  // The sequence is complete: removes the INCOMPLETE marker. Throws std::runtime_error
+  // if it cannot.
+  void finish();
   std::size_t frames_written() const { return frames_; }
   const std::filesystem::path& dir() const { return dir_; }
 
@@ -56,10 +68,23 @@ struct TumImageEntry {
   std::string file;  // relative to the sequence folder
 };
 
+// The images' camera, as calibration.txt has it.
+struct TumCalibration {
+  CameraIntrinsics intrinsics;          // pixels; width and height of the images
+  double depth_scale = kTumDepthScale;  // depth PNG units per metre
+};
+
 struct TumSequence {
   std::vector<TumImageEntry> rgb, depth;
   std::vector<TumPose> groundtruth, object_groundtruth;
+  std::optional<TumCalibration> calibration;  // nullopt: no calibration.txt
+  bool incomplete = false;                    // the INCOMPLETE marker is present
 };
+
+void write_tum_calibration(const std::filesystem::path& dir, const TumCalibration& calibration);
+// The calibration of dir, or nullopt when it has no calibration.txt; throws
+// std::runtime_error naming the file on a malformed one.
+std::optional<TumCalibration> read_tum_calibration(const std::filesystem::path& dir);
 
 // Parses the text files of a sequence (not the images); throws std::runtime_error
 // naming the file and line on a malformed line.

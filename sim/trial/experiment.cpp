@@ -34,17 +34,46 @@ TrialConfig experiment_trial(const ExperimentSpec& spec, int index) {
   return config;
 }
 
+namespace {
+
+// Thrown from the reference run's per-cycle hook to leave it when the observer aborts.
+struct ReferenceAborted {};
+
+// Stops the experiment's trials in flight once `cancel` is set.
+class CancelObserver final : public TrialObserver {
+ public:
+  explicit CancelObserver(const std::atomic<bool>* cancel) : cancel_(cancel) {}
+  bool abort_requested() override { return cancel_ && cancel_->load(); }
+
+ private:
+  const std::atomic<bool>* cancel_;
+};
+
+}  // namespace
+
 TrialResult run_experiment_trial(const ExperimentSpec& spec, int index, TrialObserver* observer) {
   const TrialConfig config = experiment_trial(spec, index);
   TrialResult result = run_trial(config, observer);
   result.population = to_string(spec.population);
-  if (spec.reference) {
+  // An aborted trial has no goal time to compare, and its reference would delay the stop.
+  if (spec.reference && result.failure != kAbortedFailure) {
     WorldParams world = config.world;
     world.seed = config.seed;  // the same human and the same hesitations as the trial's
     PassiveTrialParams passive;
     passive.max_sim_time_s = config.max_sim_time_s;
-    const PassiveTrialResult reference =
-        run_passive_trial(config.parcours, *config.robot_description, world, passive);
+    if (observer)
+      passive.observe = [observer](const World&, const PassiveFollower&) {
+        if (observer->abort_requested()) throw ReferenceAborted{};
+      };
+    PassiveTrialResult reference;
+    try {
+      reference = run_passive_trial(config.parcours, *config.robot_description, world, passive);
+    } catch (const ReferenceAborted&) {
+      result.success = false;
+      result.failure = kAbortedFailure;
+      result.failure_cause = "aborted";
+      return result;
+    }
     if (reference.goal_time_s > 0) result.reference_goal_time_s = reference.goal_time_s;
     if (result.success && std::isfinite(result.reference_goal_time_s))
       result.time_ratio = result.goal_time_s / result.reference_goal_time_s;
@@ -66,10 +95,12 @@ std::vector<TrialResult> run_experiment(const ExperimentSpec& spec, const TrialD
   std::exception_ptr error;
 
   auto worker = [&] {
+    CancelObserver observer(cancel);
     for (int i = next++; i < spec.trials; i = next++) {
       if (cancel && cancel->load()) return;
       try {
-        TrialResult result = run_experiment_trial(spec, i);
+        TrialResult result = run_experiment_trial(spec, i, &observer);
+        if (result.failure == kAbortedFailure) return;  // cut short by cancel: not a result
         std::lock_guard lock(mutex);
         results[i] = std::move(result);
         ++finished;

@@ -46,15 +46,17 @@ struct ExperimentSpec {
 TrialConfig experiment_trial(const ExperimentSpec& spec, int index);
 
 // One trial of the experiment: experiment_trial, run_trial and, with spec.reference, the
-// passive reference run for the time ratio.
+// passive reference run for the time ratio. When the observer aborts (during the trial or
+// its reference run) the result's failure is kAbortedFailure and it has no reference.
 TrialResult run_experiment_trial(const ExperimentSpec& spec, int index, TrialObserver* observer = nullptr);
 
 // Called from worker threads (serialised by the runner) as each trial finishes, with
 // the number finished so far.
 using TrialDone = std::function<void(const TrialResult& result, int finished, int total)>;
 
-// Results in seed order. Trials not started when `cancel` becomes true are skipped
-// (missing from the result). Throws std::invalid_argument for trials < 1.
+// Results in seed order. When `cancel` becomes true, trials not started are skipped and
+// trials in flight are aborted within a control cycle (their reference run too); neither
+// is in the result, nor reported to on_done. Throws std::invalid_argument for trials < 1.
 std::vector<TrialResult> run_experiment(const ExperimentSpec& spec, const TrialDone& on_done = {},
                                         const std::atomic<bool>* cancel = nullptr);
 

@@ -42,6 +42,21 @@ TEST(TumWriter, RecordedSequenceParsesBack) {
   ASSERT_EQ(seq.depth.size(), 5u);
   ASSERT_EQ(seq.groundtruth.size(), 5u);
   ASSERT_EQ(seq.object_groundtruth.size(), 5u);
+  EXPECT_FALSE(seq.incomplete);
+  EXPECT_FALSE(std::filesystem::exists(dir / kTumIncompleteMarker));
+  // The camera travels with the sequence: the renderer's intrinsics, the PNG depth scale.
+  ASSERT_TRUE(seq.calibration);
+  const CameraIntrinsics expected = renderer.intrinsics();
+  EXPECT_EQ(seq.calibration->intrinsics.width, 160);
+  EXPECT_EQ(seq.calibration->intrinsics.height, 120);
+  EXPECT_NEAR(seq.calibration->intrinsics.fx, expected.fx, 1e-6);
+  EXPECT_NEAR(seq.calibration->intrinsics.fy, expected.fy, 1e-6);
+  EXPECT_NEAR(seq.calibration->intrinsics.cx, expected.cx, 1e-6);
+  EXPECT_NEAR(seq.calibration->intrinsics.cy, expected.cy, 1e-6);
+  EXPECT_EQ(seq.calibration->depth_scale, kTumDepthScale);
+  for (const char* folder : {"rgb", "depth"})
+    for (const auto& entry : std::filesystem::directory_iterator(dir / folder))
+      EXPECT_FALSE(entry.path().filename().string().starts_with("partial-")) << entry.path();
   for (int k = 0; k < 5; ++k) {
     const double t = 2.0 + 0.1 * k;
     EXPECT_NEAR(seq.rgb[k].stamp_s, t, 1e-6);
@@ -64,6 +79,17 @@ TEST(TumWriter, RecordedSequenceParsesBack) {
     valid += depth[i] > 0;
   }
   EXPECT_GT(valid, 160 * 120 / 2);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(TumWriter, AnUnfinishedSequenceKeepsItsMarkerAndABadCalibrationIsReported) {
+  const auto dir = temp_dir("tum_unfinished");
+  { TumWriter w(dir); }
+  TumSequence seq = read_tum_sequence(dir);
+  EXPECT_TRUE(seq.incomplete);
+  EXPECT_FALSE(seq.calibration);  // no frame: no camera known
+  std::ofstream(dir / kTumCalibrationFile) << "# fx fy cx cy width height depth_scale\n525 525 319.5\n";
+  EXPECT_THROW(read_tum_sequence(dir), std::runtime_error);
   std::filesystem::remove_all(dir);
 }
 
