@@ -9,6 +9,7 @@ add_library(cocarry_server_shell STATIC
   api_routes.cpp
   client_json.cpp
   cli.cpp
+  data_dir_lock.cpp
   hub.cpp
   metrics.cpp
   http_server.cpp

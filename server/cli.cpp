@@ -43,10 +43,16 @@ const OptionSpec<ServeOptions> kServeOptions[] = {
        return std::nullopt;
      }},
     {"--model", "FILE",
-     "table model file (default: DATA/table_model.bin; learned in the background and saved if missing)",
+     "table model file (default: DATA/table_model.bin, learned in the background and saved if missing); "
+     "must exist unless --learn",
      [](std::string_view v, ServeOptions& o) -> Error {
        if (v.empty()) return "expected a file, got ''";
        o.model_file = std::string(v);
+       return std::nullopt;
+     }},
+    {"--learn", "", "with --model FILE: learn the model and save it there when the file does not exist",
+     [](std::string_view, ServeOptions& o) -> Error {
+       o.learn = true;
        return std::nullopt;
      }},
     {"--web", "DIR",
@@ -167,6 +173,11 @@ OptionError set_model(std::string_view v, Options& o) {
   return std::nullopt;
 }
 template <class Options>
+OptionError set_learn(std::string_view, Options& o) {
+  o.store.learn = true;
+  return std::nullopt;
+}
+template <class Options>
 OptionError set_robot_dir(std::string_view v, Options& o) {
   if (v.empty()) return "expected a directory, got ''";
   o.store.robot_dir = std::string(v);
@@ -178,7 +189,9 @@ constexpr std::string_view kDataHelp =
     "directory of stored data; the table model is DIR/table_model.bin, learned and saved there at the first "
     "start (default ./data)";
 constexpr std::string_view kModelHelp =
-    "table model file instead of the data directory's (learned if missing)";
+    "table model file instead of the data directory's; must exist unless --learn";
+constexpr std::string_view kLearnHelp =
+    "with --model FILE: learn the model and save it there when the file does not exist";
 
 const OptionSpec<RunOptions> kRunOptions[] = {
     {"--parcours", "NAME|FILE", "parcours to carry through (parcours1, parcours2 or a JSON file); required",
@@ -187,6 +200,7 @@ const OptionSpec<RunOptions> kRunOptions[] = {
     {"--json", "", "print the result as JSON", set_json<RunOptions>},
     {"--data", "DIR", kDataHelp, set_data<RunOptions>},
     {"--model", "FILE", kModelHelp, set_model<RunOptions>},
+    {"--learn", "", kLearnHelp, set_learn<RunOptions>},
     {"--robot-dir", "DIR", kRobotDirHelp, set_robot_dir<RunOptions>},
 };
 
@@ -229,12 +243,13 @@ const OptionSpec<ExperimentOptions> kExperimentOptions[] = {
     {"--json", "", "print Table I and every trial's result as JSON", set_json<ExperimentOptions>},
     {"--data", "DIR", kDataHelp, set_data<ExperimentOptions>},
     {"--model", "FILE", kModelHelp, set_model<ExperimentOptions>},
+    {"--learn", "", kLearnHelp, set_learn<ExperimentOptions>},
     {"--robot-dir", "DIR", kRobotDirHelp, set_robot_dir<ExperimentOptions>},
 };
 
 const OptionSpec<RecordOptions> kRecordOptions[] = {
     {"--parcours", "NAME|FILE", "parcours of the recorded trial; required", set_parcours<RecordOptions>},
-    {"--out", "DIR", "folder for the TUM RGB-D sequence (created); required",
+    {"--out", "DIR", "folder for the TUM RGB-D sequence (created; must be empty unless --force); required",
      [](std::string_view v, RecordOptions& o) -> Error {
        if (v.empty()) return "expected a directory, got ''";
        o.out_dir = std::string(v);
@@ -255,8 +270,14 @@ const OptionSpec<RecordOptions> kRecordOptions[] = {
      [](std::string_view v, RecordOptions& o) -> Error {
        return parse_positive_double(v, 3600.0, o.max_sim_time_s);
      }},
+    {"--force", "", "clear a non-empty --out folder (default: refuse it)",
+     [](std::string_view, RecordOptions& o) -> Error {
+       o.force = true;
+       return std::nullopt;
+     }},
     {"--data", "DIR", kDataHelp, set_data<RecordOptions>},
     {"--model", "FILE", kModelHelp, set_model<RecordOptions>},
+    {"--learn", "", kLearnHelp, set_learn<RecordOptions>},
     {"--robot-dir", "DIR", kRobotDirHelp, set_robot_dir<RecordOptions>},
 };
 
@@ -344,11 +365,15 @@ ParsedCommandLine parse_trial(std::string_view name, std::string_view summary,
   return lift(std::move(p));
 }
 
+std::string server_config_help();  // the keys of --config's file, below
+
 const CommandSpec kCommands[] = {
     {"serve", kServeSummary,
      [](const std::vector<std::string>& args) {
-       return lift(parse_options<ServeOptions>("serve", kServeSummary, kServeOptions,
-                                               std::span<const std::string>(args).subspan(1)));
+       ParsedCommandLine p = lift(parse_options<ServeOptions>("serve", kServeSummary, kServeOptions,
+                                                              std::span<const std::string>(args).subspan(1)));
+       if (p.outcome == ParseOutcome::kHelp) p.text += server_config_help();
+       return p;
      }},
     {"run", kRunSummary,
      [](const std::vector<std::string>& args) {
@@ -393,7 +418,8 @@ std::string program_help() {
   return s.str();
 }
 
-// The "server" section of the configuration file, or null.
+// The "server" section of the configuration file, or null. Every other top-level key
+// is refused: it is an option put in the wrong place, which would be silently ignored.
 nlohmann::json load_server_config(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::invalid_argument("cannot read configuration file '" + path + "'");
@@ -401,6 +427,11 @@ nlohmann::json load_server_config(const std::string& path) {
   if (doc.is_discarded()) throw std::invalid_argument("configuration file '" + path + "' is not valid JSON");
   if (!doc.is_object())
     throw std::invalid_argument("configuration file '" + path + "' must hold a JSON object");
+  for (const auto& [key, value] : doc.items())
+    if (key != "server")
+      throw std::invalid_argument("configuration '" + path + "': key \"" + key +
+                                  "\" is not under \"server\" (the options go in {\"server\": {...}}; see "
+                                  "'cocarry serve --help')");
   if (!doc.contains("server")) return nullptr;
   const nlohmann::json& section = doc["server"];
   if (!section.is_object())
@@ -408,87 +439,153 @@ nlohmann::json load_server_config(const std::string& path) {
   return section;
 }
 
-std::string config_string(const nlohmann::json& section, const char* key, const std::string& file) {
-  const auto& v = section.at(key);
-  if (!v.is_string())
-    throw std::invalid_argument("configuration '" + file + "': server." + key + " must be a string, got " +
-                                v.dump());
-  return v.get<std::string>();
-}
-
-double config_number(const nlohmann::json& section, const char* key, const std::string& file) {
-  const auto& v = section.at(key);
-  if (!v.is_number())
-    throw std::invalid_argument("configuration '" + file + "': server." + key + " must be a number, got " +
-                                v.dump());
-  return v.get<double>();
-}
-
-std::size_t config_count(const nlohmann::json& section, const char* key, const std::string& file) {
-  const auto& v = section.at(key);
-  if (!v.is_number_unsigned()) {
-    throw std::invalid_argument("configuration '" + file + "': server." + key +
-                                " must be a non-negative integer, got " + v.dump());
+// Where a configuration value goes, and how it is read.
+struct ConfigTarget {
+  const std::string& file;
+  fs::path base;  // relative paths are relative to the configuration file
+  server::ServerParams& params;
+  std::string& token_file;
+  std::string path_of(const std::string& s) const {
+    return fs::path(s).is_absolute() ? s : (base / s).string();
   }
-  return v.get<std::size_t>();
-}
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw std::invalid_argument("configuration '" + file + "': server." + key + " " + what);
+  }
+  std::string string(const std::string& key, const nlohmann::json& v) const {
+    if (!v.is_string()) fail(key, "must be a string, got " + v.dump());
+    return v.get<std::string>();
+  }
+  double number(const std::string& key, const nlohmann::json& v) const {
+    if (!v.is_number()) fail(key, "must be a number, got " + v.dump());
+    return v.get<double>();
+  }
+  std::size_t count(const std::string& key, const nlohmann::json& v) const {
+    if (!v.is_number_unsigned()) fail(key, "must be a non-negative integer, got " + v.dump());
+    return v.get<std::size_t>();
+  }
+  int small_count(const std::string& key, const nlohmann::json& v) const {
+    return static_cast<int>(std::min<std::size_t>(count(key, v), 1 << 20));
+  }
+};
+
+struct ConfigKey {
+  std::string_view key;
+  std::string_view value;  // what the value is, for the help
+  std::string_view help;
+  void (*apply)(const std::string& key, const nlohmann::json& v, const ConfigTarget& t);
+};
+
+// Every key of the configuration file's "server" section: what `serve --help` lists and
+// deploy/cocarry.example.json shows (a test keeps the three in step).
+const ConfigKey kServerConfigKeys[] = {
+    {"listen", "\"HOST:PORT\"", "as --listen",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       if (auto e = parse_listen(t.string(k, v), t.params.host, t.params.port)) t.fail(k, *e);
+     }},
+    {"data_dir", "\"DIR\"", "as --data (relative to the configuration file)",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.data_dir = t.path_of(t.string(k, v));
+     }},
+    {"web_root", "\"DIR\"", "as --web",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.web_root = t.path_of(t.string(k, v));
+     }},
+    {"robot_dir", "\"DIR\"", "as --robot-dir",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.robot_dir = t.path_of(t.string(k, v));
+     }},
+    {"token_file", "\"FILE\"", "as --token-file",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.token_file = t.path_of(t.string(k, v));
+     }},
+    {"open_reads", "true|false", "as --open-reads",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       if (!v.is_boolean()) t.fail(k, "must be true or false");
+       t.params.access.open_reads = v.get<bool>();
+     }},
+    {"cors_origins", "[\"ORIGIN\", ...]", "as --cors-origin",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       if (!v.is_array() || !std::all_of(v.begin(), v.end(), [](const auto& o) { return o.is_string(); }))
+         t.fail(k, "must be an array of strings");
+       t.params.access.cors_origins = v.get<std::vector<std::string>>();
+     }},
+    {"body_limit_bytes", "N", "as --body-limit",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.body_limit_bytes = t.count(k, v);
+     }},
+    {"json_max_depth", "N", "as --json-max-depth",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.json_max_depth = t.small_count(k, v);
+     }},
+    {"header_limit_bytes", "N", "largest request line plus header fields; larger get 431 (default 16384)",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.header_limit_bytes = t.count(k, v);
+     }},
+    {"threads", "N", "as --threads",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.threads = t.small_count(k, v);
+     }},
+    {"read_timeout_s", "SECONDS", "as --read-timeout",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.read_timeout_s = t.number(k, v);
+     }},
+    {"write_timeout_s", "SECONDS", "a response not taken by the client within this closes it (default 30)",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.write_timeout_s = t.number(k, v);
+     }},
+    {"heartbeat_hz", "HZ", "as --heartbeat-hz",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.heartbeat_hz = t.number(k, v);
+     }},
+    {"ws_queue_messages", "N",
+     "messages queued per WebSocket client; when full the oldest is dropped (default 64)",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.ws_queue_messages = t.count(k, v);
+     }},
+    {"ws_send_buffer_bytes", "BYTES", "kernel send buffer of a WebSocket connection; 0 = the OS default",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.ws_send_buffer_bytes = t.count(k, v);
+     }},
+    {"max_queued_tasks", "N", "as --max-queued-tasks",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.max_queued_tasks = t.count(k, v);
+     }},
+    {"max_experiment_trials", "N",
+     "experiment trials that may be queued or running; beyond, POST /api/experiments is 429 (default 200)",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.max_experiment_trials = t.count(k, v);
+     }},
+    {"shutdown_grace_s", "SECONDS", "on shutdown, connections still open after this are cut (default 1)",
+     [](const std::string& k, const nlohmann::json& v, const ConfigTarget& t) {
+       t.params.shutdown_grace_s = t.number(k, v);
+     }},
+};
 
 void apply_server_config(const nlohmann::json& section, const std::string& file, server::ServerParams& p,
                          std::string& token_file) {
-  const fs::path base = fs::path(file).parent_path();
-  auto path_of = [&](const std::string& s) { return fs::path(s).is_absolute() ? s : (base / s).string(); };
+  const ConfigTarget target{file, fs::path(file).parent_path(), p, token_file};
   for (const auto& [key, value] : section.items()) {
-    const char* k = key.c_str();
-    if (key == "listen") {
-      std::string text = config_string(section, k, file);
-      if (auto e = parse_listen(text, p.host, p.port))
-        throw std::invalid_argument("configuration '" + file + "': server.listen: " + *e);
-    } else if (key == "data_dir") {
-      p.data_dir = path_of(config_string(section, k, file));
-    } else if (key == "web_root") {
-      p.web_root = path_of(config_string(section, k, file));
-    } else if (key == "robot_dir") {
-      p.robot_dir = path_of(config_string(section, k, file));
-    } else if (key == "body_limit_bytes") {
-      p.body_limit_bytes = config_count(section, k, file);
-    } else if (key == "json_max_depth") {
-      p.json_max_depth = static_cast<int>(std::min<std::size_t>(config_count(section, k, file), 1 << 20));
-    } else if (key == "header_limit_bytes") {
-      p.header_limit_bytes = config_count(section, k, file);
-    } else if (key == "threads") {
-      p.threads = static_cast<int>(std::min<std::size_t>(config_count(section, k, file), 1 << 20));
-    } else if (key == "ws_queue_messages") {
-      p.ws_queue_messages = config_count(section, k, file);
-    } else if (key == "ws_send_buffer_bytes") {
-      p.ws_send_buffer_bytes = config_count(section, k, file);
-    } else if (key == "write_timeout_s") {
-      p.write_timeout_s = config_number(section, k, file);
-    } else if (key == "read_timeout_s") {
-      p.read_timeout_s = config_number(section, k, file);
-    } else if (key == "heartbeat_hz") {
-      p.heartbeat_hz = config_number(section, k, file);
-    } else if (key == "max_queued_tasks") {
-      p.max_queued_tasks = config_count(section, k, file);
-    } else if (key == "max_experiment_trials") {
-      p.max_experiment_trials = config_count(section, k, file);
-    } else if (key == "token_file") {
-      token_file = path_of(config_string(section, k, file));
-    } else if (key == "open_reads") {
-      if (!value.is_boolean())
-        throw std::invalid_argument("configuration '" + file + "': server.open_reads must be true or false");
-      p.access.open_reads = value.get<bool>();
-    } else if (key == "cors_origins") {
-      if (!value.is_array() ||
-          !std::all_of(value.begin(), value.end(), [](const auto& o) { return o.is_string(); }))
-        throw std::invalid_argument("configuration '" + file +
-                                    "': server.cors_origins must be an array of strings");
-      p.access.cors_origins = value.get<std::vector<std::string>>();
-    } else if (key == "shutdown_grace_s") {
-      p.shutdown_grace_s = config_number(section, k, file);
-    } else {
-      throw std::invalid_argument("configuration '" + file + "': unknown key server." + key);
-    }
+    const auto spec = std::find_if(std::begin(kServerConfigKeys), std::end(kServerConfigKeys),
+                                   [&](const ConfigKey& c) { return c.key == key; });
+    if (spec == std::end(kServerConfigKeys))
+      throw std::invalid_argument("configuration '" + file + "': unknown key server." + key +
+                                  " (see 'cocarry serve --help')");
+    spec->apply(key, value, target);
   }
+}
+
+// The configuration keys, after serve's options in its help.
+std::string server_config_help() {
+  std::ostringstream s;
+  s << "\nconfiguration file (--config FILE): a JSON object {\"server\": {...}} with these keys, each\n"
+       "optional; options given on the command line win (deploy/cocarry.example.json has them all):\n";
+  std::size_t width = 0;
+  for (const ConfigKey& c : kServerConfigKeys) width = std::max(width, c.key.size() + 1 + c.value.size());
+  for (const ConfigKey& c : kServerConfigKeys) {
+    const std::string left = std::string(c.key) + " " + std::string(c.value);
+    s << "  " << left << std::string(width + 2 - left.size(), ' ') << c.help << '\n';
+  }
+  return s.str();
 }
 
 // The token file's content without surrounding whitespace (a trailing newline).
@@ -549,6 +646,12 @@ std::optional<std::string> parse_listen(std::string_view text, std::string& host
   host = candidate;
   port = p;
   return std::nullopt;
+}
+
+std::vector<std::string> server_config_keys() {
+  std::vector<std::string> keys;
+  for (const ConfigKey& c : kServerConfigKeys) keys.emplace_back(c.key);
+  return keys;
 }
 
 ParsedCommandLine parse_command_line(const std::vector<std::string>& args) {

@@ -21,6 +21,7 @@ struct ServeOptions {
   std::optional<std::string> web_root;
   std::optional<std::string> robot_dir;
   std::optional<std::string> model_file;
+  bool learn = false;  // learn a missing model_file instead of refusing to start
   std::optional<std::string> config_file;
   std::optional<std::size_t> body_limit_bytes;
   std::optional<int> threads;
@@ -49,6 +50,10 @@ ParsedCommandLine parse_command_line(const std::vector<std::string>& args);
 /// Parses "HOST:PORT" ("127.0.0.1:8080", "[::1]:0", "localhost:80"). Returns the reason
 /// on failure, nothing on success.
 std::optional<std::string> parse_listen(std::string_view text, std::string& host, std::uint16_t& port);
+
+/// The keys of the configuration file's "server" section, in the order `serve --help`
+/// lists them.
+std::vector<std::string> server_config_keys();
 
 /// Combines command-line options, the configuration file's "server" section and the
 /// defaults into validated parameters; creates the data directory. Throws

@@ -12,6 +12,7 @@
 #include <iostream>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -19,6 +20,7 @@
 #include "server/api_routes.hpp"
 #include "server/carry/carry_routes.hpp"
 #include "server/carry/carry_service.hpp"
+#include "server/data_dir_lock.hpp"
 #include "server/http_server.hpp"
 #include "server/hub.hpp"
 #include "server/metrics.hpp"
@@ -79,9 +81,24 @@ class Heartbeat {
 }  // namespace
 
 int run_serve(const ServeOptions& options) {
+  // First: a refused start changes nothing, not even the data directory.
+  if (const std::string problem = missing_model_problem(options.model_file.value_or(""), options.learn);
+      !problem.empty()) {
+    std::cerr << problem << '\n';
+    return 2;
+  }
   server::ServerParams params;
   try {
     params = resolve_server_params(options);
+  } catch (const std::exception& e) {
+    std::cerr << "cocarry: serve: " << e.what() << '\n';
+    return 2;
+  }
+  // Before anything reads the store: a second server's start-up recovery would mark the
+  // first one's running tasks as failed.
+  std::optional<server::DataDirLock> data_lock;
+  try {
+    data_lock.emplace(params.data_dir);
   } catch (const std::exception& e) {
     std::cerr << "cocarry: serve: " << e.what() << '\n';
     return 2;

@@ -1,14 +1,17 @@
 #include "server/trial_commands.hpp"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "hw/robot/urdf_loader.hpp"
 #include "server/install_paths.hpp"
@@ -57,6 +60,53 @@ void print_result(const sim::TrialResult& r) {
               r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0.0);
 }
 
+// While it lives, SIGINT and SIGTERM do not end the process: the first one sets cancel()
+// (and is kept as signal()), a second one ends the process at once. The signals are
+// blocked in the constructing thread and the threads it starts later, so construct it
+// before any other thread exists (OpenCV's pool, started by learning the table model,
+// stays for the process's life and would take the signal's default action); they are
+// restored (unblocked) by the destructor.
+class InterruptWatch {
+ public:
+  InterruptWatch() {
+    sigemptyset(&set_);
+    sigaddset(&set_, SIGINT);
+    sigaddset(&set_, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &set_, &previous_);
+    thread_ = std::thread([this] { watch(); });
+  }
+  ~InterruptWatch() {
+    done_ = true;
+    thread_.join();
+    pthread_sigmask(SIG_SETMASK, &previous_, nullptr);
+  }
+  InterruptWatch(const InterruptWatch&) = delete;
+  InterruptWatch& operator=(const InterruptWatch&) = delete;
+
+  const std::atomic<bool>& cancel() const { return cancel_; }
+  int signal() const { return signal_.load(); }
+
+ private:
+  void watch() {
+    const timespec poll{0, 100'000'000};  // how soon the destructor's join returns
+    while (!done_) {
+      const int sig = sigtimedwait(&set_, nullptr, &poll);
+      if (sig <= 0) continue;
+      if (cancel_) _exit(128 + sig);  // the second Ctrl-C: the user does not want to wait
+      signal_ = sig;
+      cancel_ = true;
+      // On a terminal, after the progress bar's line.
+      std::fprintf(stderr, "%scocarry: %s: stopping the trials in flight (again to quit now)\n",
+                   isatty(fileno(stderr)) ? "\n" : "", sig == SIGINT ? "SIGINT" : "SIGTERM");
+    }
+  }
+
+  sigset_t set_{}, previous_{};
+  std::atomic<bool> cancel_{false}, done_{false};
+  std::atomic<int> signal_{0};
+  std::thread thread_;  // last: starts after the members above exist
+};
+
 }  // namespace
 
 std::string RobotFilesOptions::urdf_path() const {
@@ -72,8 +122,19 @@ std::shared_ptr<const hw::RobotDescription> load_robot(const RobotFilesOptions& 
   }
 }
 
+std::string missing_model_problem(const std::string& model_file, bool learn) {
+  std::error_code ec;
+  if (model_file.empty() || learn || std::filesystem::exists(model_file, ec)) return {};
+  return "cocarry: --model " + model_file +
+         ": no such file (give --learn to learn the table model and save it there)";
+}
+
 std::shared_ptr<sim::TableModelCache> load_robot_knowledge(const RobotFilesOptions& store,
                                                            sim::TrialConfig& config, bool report) {
+  if (const std::string problem = missing_model_problem(store.model_file, store.learn); !problem.empty()) {
+    std::fprintf(stderr, "%s\n", problem.c_str());
+    return nullptr;
+  }
   config.robot_description = load_robot(store);
   if (!config.robot_description) return nullptr;
   auto models = std::make_shared<sim::TableModelCache>(config.robot_description, store.path());
@@ -204,6 +265,8 @@ int run_trial_command(const RunOptions& options) {
 }
 
 int run_experiment_command(const ExperimentOptions& options) {
+  // Ctrl-C (or SIGTERM) stops the trials in flight; the finished ones are still reported.
+  InterruptWatch watch;
   sim::ExperimentSpec spec;
   if (!options.generated_difficulty.empty())
     spec.generated = sim::GeneratedParcoursSpec{*sim::difficulty_from_string(options.generated_difficulty),
@@ -237,8 +300,10 @@ int run_experiment_command(const ExperimentOptions& options) {
     }
   };
   std::vector<sim::TrialResult> results;
+  int interrupted_by = 0;
   try {
-    results = sim::run_experiment(spec, progress);
+    results = sim::run_experiment(spec, progress, &watch.cancel());
+    interrupted_by = watch.signal();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cocarry: experiment: %s\n", e.what());
     return 1;
@@ -246,13 +311,25 @@ int run_experiment_command(const ExperimentOptions& options) {
   const std::string name =
       spec.generated ? "generated:" + options.generated_difficulty : spec.trial.parcours.name;
   const sim::ExperimentSummary summary = sim::summarize_experiment(name, results);
+  const std::string incomplete = "INCOMPLETE: interrupted after " + std::to_string(results.size()) + " of " +
+                                 std::to_string(spec.trials) + " trials";
   if (options.json) {
     nlohmann::json out = sim::to_json(summary);
+    out["complete"] = interrupted_by == 0;
+    out["trials_requested"] = spec.trials;
     out["results"] = nlohmann::json::array();
     for (const sim::TrialResult& r : results) out["results"].push_back(sim::to_json(r));
     std::printf("%s\n", out.dump(2).c_str());
+  } else if (results.empty()) {
+    std::printf("%s; no trial finished\n", incomplete.c_str());
   } else {
     std::printf("%s", sim::format_table_one(summary).c_str());
+    if (interrupted_by != 0) std::printf("%s\n", incomplete.c_str());
+  }
+  std::fflush(stdout);
+  if (interrupted_by != 0) {
+    std::fprintf(stderr, "cocarry: experiment: %s\n", incomplete.c_str());
+    return 128 + interrupted_by;  // the shell's convention for a command ended by a signal
   }
   return summary.successes == summary.trials ? 0 : 1;
 }
@@ -261,20 +338,59 @@ namespace {
 
 class Recorder final : public sim::TrialObserver {
  public:
-  explicit Recorder(const std::string& dir) : writer_(dir) {}
+  Recorder(const std::string& dir, const std::atomic<bool>& stop) : writer_(dir), stop_(stop) {}
   void on_frame(const RgbdFrame& frame, const sim::WorldGroundTruth& truth) override {
-    writer_.write(frame, truth.robot.T_world_camera, sim::T_camera_table(truth));
+    if (error_.empty()) try {
+        writer_.write(frame, truth.robot.T_world_camera, sim::T_camera_table(truth));
+      } catch (const std::exception& e) {
+        error_ = e.what();  // a full disk: stop the trial, report it
+      }
   }
+  bool abort_requested() override { return stop_.load() || !error_.empty(); }
   std::size_t frames() const { return writer_.frames_written(); }
+  const std::string& error() const { return error_; }
+  sim::TumWriter& writer() { return writer_; }
 
  private:
   sim::TumWriter writer_;
+  const std::atomic<bool>& stop_;
+  std::string error_;
 };
+
+// Refuses (one line, false) an --out that is a file, or a non-empty folder without
+// --force; with clear set, empties the folder.
+bool prepare_out_dir(const RecordOptions& options, bool clear) {
+  namespace fs = std::filesystem;
+  const fs::path dir = options.out_dir;
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) return true;
+  if (!fs::is_directory(dir, ec)) {
+    std::fprintf(stderr, "cocarry: record: --out %s is not a folder\n", options.out_dir.c_str());
+    return false;
+  }
+  const auto entries = std::distance(fs::directory_iterator(dir, ec), fs::directory_iterator());
+  if (entries == 0) return true;
+  if (!options.force) {
+    std::fprintf(stderr, "cocarry: record: --out %s is not empty (%td entries); give --force to clear it\n",
+                 options.out_dir.c_str(), entries);
+    return false;
+  }
+  if (!clear) return true;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) fs::remove_all(entry.path(), ec);
+  if (ec) {
+    std::fprintf(stderr, "cocarry: record: cannot clear --out %s: %s\n", options.out_dir.c_str(),
+                 ec.message().c_str());
+    return false;
+  }
+  return true;
+}
 
 }  // namespace
 
 int run_record_command(const RecordOptions& options) {
   sim::TrialConfig config;
+  if (!prepare_out_dir(options, false)) return 2;  // before the model: a refusal is quick
+  InterruptWatch watch;                            // before the model's learning starts OpenCV's threads
   if (!load(options.parcours, config.parcours)) return 2;
   if (!load_robot_knowledge(options.store, config)) return 2;
   config.seed = options.seed;
@@ -282,14 +398,33 @@ int run_record_command(const RecordOptions& options) {
   config.camera_height = options.height;
   config.max_sim_time_s = options.max_sim_time_s;
   config.render_threads = 2;
+  if (!prepare_out_dir(options, true)) return 2;
   std::unique_ptr<Recorder> recorder;
   try {
-    recorder = std::make_unique<Recorder>(options.out_dir);
+    recorder = std::make_unique<Recorder>(options.out_dir, watch.cancel());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cocarry: --out %s: %s\n", options.out_dir.c_str(), e.what());
     return 2;
   }
   const sim::TrialResult result = sim::run_trial(config, recorder.get());
+  if (!recorder->error().empty()) {
+    std::fprintf(stderr, "cocarry: record: %s; %zu frames kept, %s/%s marks the sequence\n",
+                 recorder->error().c_str(), recorder->frames(), options.out_dir.c_str(),
+                 sim::kTumIncompleteMarker);
+    return 1;
+  }
+  if (const int sig = watch.signal(); sig != 0) {
+    std::printf("wrote %zu frames (%dx%d) to %s; INCOMPLETE: interrupted, %s/%s marks it\n",
+                recorder->frames(), options.width, options.height, options.out_dir.c_str(),
+                options.out_dir.c_str(), sim::kTumIncompleteMarker);
+    return 128 + sig;
+  }
+  try {
+    recorder->writer().finish();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cocarry: record: %s\n", e.what());
+    return 1;
+  }
   std::printf("wrote %zu frames (%dx%d) to %s; trial %s\n", recorder->frames(), options.width, options.height,
               options.out_dir.c_str(), result.success ? "succeeded" : ("ended: " + result.failure).c_str());
   return 0;

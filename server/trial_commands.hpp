@@ -25,6 +25,9 @@ struct RobotFilesOptions {
   std::string data_dir = "data";
   std::string model_file;  // empty: in data_dir
   std::string robot_dir;   // empty: default_robot_dir()
+  // A model_file that does not exist is learned and saved there only when set (a typo
+  // must not silently cost a learning run and a 21 MB file); data_dir's is always learned.
+  bool learn = false;
   std::string path() const { return model_file.empty() ? data_dir + "/table_model.bin" : model_file; }
   std::string urdf_path() const;
 };
@@ -56,6 +59,7 @@ struct RecordOptions {
   std::uint64_t seed = 1;
   int width = 160, height = 120;
   double max_sim_time_s = 60.0;  // record at most this much of the trial
+  bool force = false;            // clear a non-empty out_dir instead of refusing
 };
 
 struct GenerateParcoursOptions {
@@ -80,10 +84,14 @@ std::shared_ptr<const hw::RobotDescription> load_robot(const RobotFilesOptions& 
 // the table config.parcours describes, loaded or (when its file does not exist) learned and
 // saved (the paper's table in store.path(), others beside it in models/). Returns the
 // model cache (for other tables' models), or nullptr after printing one line naming the
-// unreadable or invalid file. Prints what it did on stderr when report is set.
+// unreadable or invalid file, or a store.model_file that does not exist without
+// store.learn. Prints what it did on stderr when report is set.
 [[nodiscard]] std::shared_ptr<sim::TableModelCache> load_robot_knowledge(const RobotFilesOptions& store,
                                                                          sim::TrialConfig& config,
                                                                          bool report = true);
+
+// The one-line refusal of a --model FILE that does not exist without --learn, or empty.
+std::string missing_model_problem(const std::string& model_file, bool learn);
 
 int run_trial_command(const RunOptions& options);
 int run_experiment_command(const ExperimentOptions& options);

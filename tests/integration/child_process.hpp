@@ -43,6 +43,10 @@ class ChildProcess {
     if (pid_ == 0) {
       prctl(PR_SET_PDEATHSIG, SIGKILL);
       if (getppid() != parent) _exit(127);
+      // As from a terminal: a test run in the background of a script (where SIGINT is
+      // ignored, and exec keeps it so) must still be able to interrupt the binary.
+      ::signal(SIGINT, SIG_DFL);
+      ::signal(SIGTERM, SIG_DFL);
       dup2(fds[1], STDOUT_FILENO);
       const int err =
           open(stderr_file.c_str(), O_WRONLY | O_CREAT | (append_stderr ? O_APPEND : O_TRUNC), 0644);

@@ -7,6 +7,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/write.hpp>
@@ -610,6 +611,182 @@ TEST(Serve, TableModelIsLearnedOnRequestAndABadStoredOneIsAnError) {
     EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
   }
   EXPECT_EQ(fs::file_size(bad), 7u);
+
+  // A --model that does not exist is a typo until --learn says otherwise: nothing is
+  // learned, no folder is created.
+  const fs::path typo = dir / "typo" / "table_model.bin";
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"serve", "--listen", "127.0.0.1:0", "--data", (dir / "d2").string(),
+                                 "--model", typo.string()},
+        std::vector<std::string>{"run", "--parcours", "parcours1", "--model", typo.string()},
+        std::vector<std::string>{"record", "--parcours", "parcours1", "--out", (dir / "seq").string(),
+                                 "--model", typo.string()}}) {
+    SCOPED_TRACE(args.front());
+    Process p(args, dir / "err.txt");
+    EXPECT_FALSE(p.read_line(5s).has_value());
+    EXPECT_EQ(p.wait(5s), 2);
+    const std::string err = slurp(dir / "err.txt");
+    EXPECT_EQ(err, "cocarry: --model " + typo.string() +
+                       ": no such file (give --learn to learn the table model and save it there)\n");
+    EXPECT_FALSE(fs::exists(dir / "typo"));
+  }
+  EXPECT_FALSE(fs::exists(dir / "d2")) << "a refused serve created its data directory";
+  fs::remove_all(dir);
+}
+
+// Waits until `file` contains `text` (a child's stderr or a list it writes).
+bool wait_for_text(const fs::path& file, const std::string& text, std::chrono::seconds timeout) {
+  const auto until = Clock::now() + timeout;
+  while (Clock::now() < until) {
+    if (slurp(file).find(text) != std::string::npos) return true;
+    std::this_thread::sleep_for(50ms);
+  }
+  return false;
+}
+
+// What the child printed on stdout until it exited, and its exit code (nothing if it did
+// not exit in time).
+struct Finished {
+  std::string out;
+  std::optional<int> code;
+};
+Finished finish(Process& p, std::chrono::seconds timeout) {
+  Finished f;
+  const auto until = Clock::now() + timeout;
+  while (Clock::now() < until && !f.code)
+    if (auto line = p.read_line(1s))
+      f.out += *line + "\n";
+    else
+      f.code = p.wait(1ms);
+  return f;
+}
+
+int count_of(const std::string& text, const std::string& what) {
+  int n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+// Ctrl-C during `experiment` (issue 17): the trials finished so far as a table marked
+// incomplete (text and --json), exit 130, the trials in flight abandoned at once.
+TEST(Serve, InterruptedExperimentReportsTheFinishedTrialsAsIncompleteAndExits130) {
+  const auto dir = make_temp_dir("interrupt");
+  for (const bool json : {false, true}) {
+    SCOPED_TRACE(json ? "--json" : "table");
+    std::vector<std::string> args = {"experiment", "--parcours", "parcours1",
+                                     "--trials",   "8",          "--threads",
+                                     "2",          "--data",     (dir / "data").string()};
+    // The JSON run keeps the reference runs, so that SIGINT may land in one of them too.
+    args.push_back(json ? "--json" : "--no-reference");
+    const fs::path err = dir / (json ? "err_json.txt" : "err_table.txt");  // not the last run's lines
+    Process p(args, err);
+    ASSERT_TRUE(wait_for_text(err, "trial 1/8", 240s)) << slurp(err);
+    p.signal(SIGINT);
+    const auto t0 = Clock::now();
+    const auto [out, code] = finish(p, 30s);
+    const double stop_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    ASSERT_TRUE(code.has_value()) << "did not exit after SIGINT; stderr:\n" << slurp(err);
+    EXPECT_EQ(*code, 130) << slurp(err);
+    EXPECT_LT(stop_s, 10.0) << "the trials in flight were not abandoned";
+    const std::string log = slurp(err);
+    const int finished = count_of(log, "\ntrial ");  // one progress line per finished trial
+    ASSERT_GE(finished, 1) << log;
+    ASSERT_LT(finished, 8) << "the experiment was not interrupted: test is not testing";
+    const std::string incomplete =
+        "INCOMPLETE: interrupted after " + std::to_string(finished) + " of 8 trials";
+    EXPECT_NE(log.find("cocarry: experiment: " + incomplete), std::string::npos) << log;
+    if (json) {
+      const nlohmann::json doc = nlohmann::json::parse(out, nullptr, false);
+      ASSERT_FALSE(doc.is_discarded()) << out;
+      EXPECT_EQ(doc.at("complete"), false);
+      EXPECT_EQ(doc.at("trials_requested"), 8);
+      EXPECT_EQ(doc.at("trials"), finished) << doc.dump();
+      ASSERT_EQ(doc.at("results").size(), static_cast<std::size_t>(finished));
+      for (const auto& r : doc.at("results")) EXPECT_NE(r.at("failure"), "aborted") << r.dump();
+    } else {
+      EXPECT_NE(out.find("Durations in seconds to reach the waypoints and the goal, parcours1"),
+                std::string::npos)
+          << out;
+      EXPECT_NE(out.find(incomplete + "\n"), std::string::npos) << out;
+    }
+  }
+  fs::remove_all(dir);
+}
+
+// The data lines of a TUM list.
+std::vector<std::string> tum_list(const fs::path& file) {
+  std::vector<std::string> out;
+  std::ifstream in(file);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty() && line[0] != '#') out.push_back(line.substr(line.find(' ') + 1));
+  return out;
+}
+
+// `record` (issue 17): a non-empty --out is refused unless --force clears it; the
+// sequence carries its camera; an interrupted one keeps its INCOMPLETE marker and lists
+// only frames whose images are there.
+TEST(Serve, RecordRefusesANonEmptyFolderCarriesItsCalibrationAndMarksAnInterruptedSequence) {
+  const auto dir = make_temp_dir("record");
+  const fs::path seq = dir / "seq";
+  fs::create_directories(seq);
+  std::ofstream(seq / "keep.txt") << "mine";
+  const std::vector<std::string> base = {"record", "--parcours",           "parcours1", "--out", seq.string(),
+                                         "--data", (dir / "data").string()};
+  {
+    Process p(base, dir / "err.txt");
+    EXPECT_FALSE(p.read_line(5s).has_value());
+    EXPECT_EQ(p.wait(5s), 2);
+    const std::string err = slurp(dir / "err.txt");
+    EXPECT_EQ(err, "cocarry: record: --out " + seq.string() +
+                       " is not empty (1 entries); give --force to clear it\n");
+    EXPECT_TRUE(fs::exists(seq / "keep.txt"));
+    EXPECT_FALSE(fs::exists(dir / "data")) << "refused after loading the model";
+  }
+  {
+    std::vector<std::string> args = base;
+    args.insert(args.end(), {"--force", "--duration", "2"});
+    Process p(args, dir / "err.txt");
+    const auto [out, code] = finish(p, 180s);
+    EXPECT_EQ(code, 0) << slurp(dir / "err.txt");
+    EXPECT_TRUE(out.starts_with("wrote ")) << out;
+    EXPECT_FALSE(fs::exists(seq / "keep.txt"));
+    EXPECT_FALSE(fs::exists(seq / "INCOMPLETE"));
+    EXPECT_FALSE(tum_list(seq / "rgb.txt").empty());
+    // fx fy cx cy width height depth_scale: the Kinect's 525 px at 640 scaled to 160 px.
+    std::ifstream in(seq / "calibration.txt");
+    std::string line, last;
+    while (std::getline(in, line))
+      if (!line.empty() && line[0] != '#') last = line;
+    EXPECT_EQ(last, "131.250000 131.250000 79.500000 59.500000 160 120 5000.0");
+  }
+  {
+    std::vector<std::string> args = base;
+    args.insert(args.end(), {"--force", "--duration", "120"});
+    Process p(args, dir / "err.txt");
+    // The marker first: until --force has cleared the folder, rgb.txt is the last run's.
+    ASSERT_TRUE(wait_for_text(seq / "INCOMPLETE", "incomplete", 180s)) << slurp(dir / "err.txt");
+    const auto until = Clock::now() + 180s;
+    while (tum_list(seq / "rgb.txt").size() < 5 && Clock::now() < until) std::this_thread::sleep_for(50ms);
+    ASSERT_GE(tum_list(seq / "rgb.txt").size(), 5u) << slurp(dir / "err.txt");
+    p.signal(SIGINT);
+    const auto [out, code] = finish(p, 30s);
+    EXPECT_EQ(code, 130) << slurp(dir / "err.txt");
+    EXPECT_NE(out.find("INCOMPLETE: interrupted"), std::string::npos) << out;
+    EXPECT_TRUE(fs::exists(seq / "INCOMPLETE"));
+    for (const char* list : {"rgb", "depth"}) {
+      SCOPED_TRACE(list);
+      const std::vector<std::string> listed = tum_list(seq / (std::string(list) + ".txt"));
+      std::size_t files = 0;
+      for (const auto& e : fs::directory_iterator(seq / list)) {
+        ++files;
+        EXPECT_NE(
+            std::find(listed.begin(), listed.end(), std::string(list) + "/" + e.path().filename().string()),
+            listed.end())
+            << e.path() << " is not listed";
+      }
+      EXPECT_EQ(files, listed.size());
+    }
+  }
   fs::remove_all(dir);
 }
 

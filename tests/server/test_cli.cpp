@@ -2,7 +2,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
+#include <set>
 
 #include "server/cli.hpp"
 
@@ -138,9 +140,23 @@ TEST(Cli, TableModelStoreOptions) {
   p = parse({"record", "--parcours", "parcours1", "--out", "o", "--data", "/d", "--model=/m.bin"});
   ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
   EXPECT_EQ(std::get<RecordOptions>(p.options).store.path(), "/m.bin");
+  EXPECT_FALSE(std::get<RecordOptions>(p.options).store.learn);
+  EXPECT_FALSE(std::get<RecordOptions>(p.options).force);
+  p = parse({"record", "--parcours", "parcours1", "--out", "o", "--model=/m.bin", "--learn", "--force"});
+  ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
+  EXPECT_TRUE(std::get<RecordOptions>(p.options).store.learn);
+  EXPECT_TRUE(std::get<RecordOptions>(p.options).force);
+  p = parse({"run", "--parcours", "parcours1", "--learn"});
+  ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
+  EXPECT_TRUE(std::get<RunOptions>(p.options).store.learn);
+  p = parse({"experiment", "--parcours", "parcours1", "--learn"});
+  ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
+  EXPECT_TRUE(std::get<ExperimentOptions>(p.options).store.learn);
   p = parse({"serve", "--model", "/m.bin"});
   ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
   EXPECT_EQ(*serve_of(p).model_file, "/m.bin");
+  EXPECT_FALSE(serve_of(p).learn);
+  EXPECT_TRUE(serve_of(parse({"serve", "--model", "/m.bin", "--learn"})).learn);
   p = parse({"learn-model", "--out", "/x/t.bin", "--views=12", "--json"});
   ASSERT_EQ(p.outcome, ParseOutcome::kRun) << p.text;
   const auto& l = std::get<LearnModelOptions>(p.options);
@@ -208,7 +224,7 @@ TEST_F(ResolveTest, CommandLineOverridesConfigOverridesDefaults) {
   ServeOptions o = base();
   o.data_dir.reset();
   o.web_root.reset();
-  o.config_file = config(R"({"world": {"ignored": true},
+  o.config_file = config(R"({
     "server": {"listen": "127.0.0.1:9000", "threads": 4, "read_timeout_s": 2.5, "body_limit_bytes": 100,
                "web_root": "web", "data_dir": "store"}})");
   o.threads = 1;
@@ -230,6 +246,8 @@ TEST_F(ResolveTest, BadConfigurationThrowsWithTheOffendingValue) {
       {"[]", "must hold a JSON object"},
       {R"({"server": 3})", "must be an object"},
       {R"({"server": {"threds": 2}})", "unknown key server.threds"},
+      {R"({"listen": "127.0.0.1:9000"})", "key \"listen\" is not under \"server\""},
+      {R"({"server": {}, "world": {}})", "key \"world\" is not under \"server\""},
       {R"({"server": {"threads": "two"}})", "\"two\""},
       {R"({"server": {"threads": 0}})", "got 0"},
       {R"({"server": {"threads": -3}})", "-3"},
@@ -247,6 +265,35 @@ TEST_F(ResolveTest, BadConfigurationThrowsWithTheOffendingValue) {
       EXPECT_NE(std::string(e.what()).find(c.contains), std::string::npos) << e.what();
     }
   }
+}
+
+// deploy/cocarry.example.json shows every key, `serve --help` documents every key, and
+// the example loads: neither can drift from what the parser takes.
+TEST_F(ResolveTest, TheExampleConfigurationLoadsAndHoldsEveryDocumentedKey) {
+  std::ifstream in(fs::path(COCARRY_SOURCE_DIR) / "deploy/cocarry.example.json");
+  ASSERT_TRUE(in);
+  const nlohmann::json example = nlohmann::json::parse(in);
+  std::set<std::string> shown;
+  for (const auto& [key, value] : example.at("server").items()) shown.insert(key);
+  const std::vector<std::string> keys = server_config_keys();
+  EXPECT_EQ(shown, std::set<std::string>(keys.begin(), keys.end()));
+  const std::string help = parse({"serve", "--help"}).text;
+  for (const std::string& key : keys) EXPECT_NE(help.find("\n  " + key + " "), std::string::npos) << key;
+
+  fs::create_directories(dir_ / "robot");
+  std::ofstream(dir_ / "token.txt") << "0123456789abcdef0123\n";
+  ServeOptions o;
+  o.config_file = config(example.dump());
+  const auto p = resolve_server_params(o);
+  const nlohmann::json& e = example.at("server");
+  EXPECT_EQ(fs::path(p.data_dir), dir_ / e.at("data_dir").get<std::string>());
+  EXPECT_EQ(fs::path(p.web_root), dir_ / "web");
+  EXPECT_EQ(p.access.token, "0123456789abcdef0123");
+  EXPECT_EQ(p.access.cors_origins, e.at("cors_origins").get<std::vector<std::string>>());
+  EXPECT_EQ(p.threads, e.at("threads").get<int>());
+  EXPECT_EQ(p.json_max_depth, e.at("json_max_depth").get<int>());
+  EXPECT_EQ(p.max_experiment_trials, e.at("max_experiment_trials").get<std::size_t>());
+  EXPECT_DOUBLE_EQ(p.write_timeout_s, e.at("write_timeout_s").get<double>());
 }
 
 TEST_F(ResolveTest, MissingWebRootOrConfigFileThrows) {

@@ -5,10 +5,12 @@
 #include <gtest/gtest.h>
 #include <sys/mount.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <map>
 
 #include "tests/integration/carry/carry_http.hpp"
@@ -147,7 +149,7 @@ class FullDiskTest : public ::testing::Test {
 
 TEST_F(FullDiskTest, WritesAre507ReadsWorkAndNothingIsCorruptAfterSpaceReturns) {
   const std::string task = R"({"parcours":"parcours1","pace":"fast","max_sim_time_s":1})";
-  const std::vector<std::string> model = {"--model", (root_ / "table_model.bin").string()};
+  const std::vector<std::string> model = {"--model", (root_ / "table_model.bin").string(), "--learn"};
   std::int64_t before = 0;
   {
     ServerProcess server(mnt_ / "data", model);
@@ -216,6 +218,47 @@ TEST(Faults, ABusyDatabaseIsWaitedForAndPastTheWaitIs503) {
   std::this_thread::sleep_for(std::chrono::seconds(4));
   EXPECT_EQ(request(server.port(), "GET", "/api/tasks").json().at("total"), 2);
   EXPECT_TRUE(server.alive());
+  fs::remove_all(root);
+}
+
+// Two servers on one data directory (issue 17): the second refuses before it touches the
+// store (its start-up recovery would fail the first one's running task), and kill -9 of
+// the first frees the directory.
+TEST(Faults, ASecondServerOnTheSameDataDirectoryRefusesAndLeavesTheRunningTaskAlone) {
+  const fs::path root = temp_dir("lock");
+  const fs::path data = root / "data";
+  std::int64_t id = 0;
+  {
+    ServerProcess first(data);
+    const Reply r = request(first.port(), "POST", "/api/tasks",
+                            R"({"parcours":"parcours1","pace":"realtime","max_sim_time_s":1000})");
+    ASSERT_EQ(r.status, 201) << r.body;
+    id = r.json().at("id");
+    const std::string target = "/api/tasks/" + std::to_string(id);
+    const auto until = Clock::now() + std::chrono::seconds(60);
+    while (request(first.port(), "GET", target).json().at("state") != "running" && Clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    ASSERT_EQ(request(first.port(), "GET", target).json().at("state"), "running");
+
+    const fs::path err = root / "second.err";
+    it::ChildProcess second(serve_args(data, {}), err);
+    EXPECT_FALSE(second.read_line(std::chrono::seconds(10)).has_value());  // no URL: it never served
+    EXPECT_EQ(second.wait(std::chrono::seconds(10)), 2);
+    std::ifstream in(err);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_TRUE(text.starts_with("cocarry: serve: data directory '" + data.string() + "' is in use")) << text;
+    EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << text;
+
+    const json t = request(first.port(), "GET", target).json();
+    EXPECT_EQ(t.at("state"), "running") << t.dump();
+    EXPECT_TRUE(t.at("error").is_null() || t.at("error") == "") << t.dump();
+    EXPECT_EQ(first.stop(SIGKILL), -SIGKILL);
+  }
+  // The kernel dropped the dead server's lock: a restart needs no clean-up.
+  ServerProcess again(data);
+  const json t = request(again.port(), "GET", "/api/tasks/" + std::to_string(id)).json();
+  EXPECT_EQ(t.at("state"), "failed");
+  EXPECT_EQ(t.at("error"), "server stopped while the task was running");
   fs::remove_all(root);
 }
 
