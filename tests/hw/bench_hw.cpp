@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <deque>
 #include <optional>
 #include <string>
@@ -167,6 +168,20 @@ Result measure(const Family& f, int cycles) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 1 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0)) {
+    std::printf(
+        "usage: bench_hw [CYCLES]\n\n"
+        "Both arms' Dynamixel cycle (14 servos, one bus, 1 Mbps) through DynamixelArm and the pty\n"
+        "emulator, per servo family, against the 5 ms goal.\n\n"
+        "options:\n"
+        "  CYCLES  control cycles per family (default 400, at least 10)\n"
+        "  --help  show this help\n");
+    return 0;
+  }
+  if (argc > 2 || (argc == 2 && std::atoi(argv[1]) <= 0)) {
+    std::fprintf(stderr, "bench_hw: expected a number of cycles, got '%s' (try --help)\n", argv[argc - 1]);
+    return 2;
+  }
   const int cycles = argc > 1 ? std::max(10, std::atoi(argv[1])) : 400;
   const Family families[] = {
       {"1.0 EX-106+/RX-64, READ each", Protocol::v1, "EX-106+", "RX-64"},

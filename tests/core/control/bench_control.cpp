@@ -2,8 +2,11 @@
 // issue's target is <= 50 us per cycle so the loop can run at 1 kHz.
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
+
 #include "core/control/carry_controller.hpp"
 #include "tests/core/control/carry_input.hpp"
+#include "tests/support/bench_report.hpp"
 
 namespace cocarry {
 namespace {
@@ -60,11 +63,10 @@ void BM_ArmCompliance(benchmark::State& state) {
 BENCHMARK(BM_ArmCompliance)->Unit(benchmark::kMicrosecond);
 
 // Prints the measured cycle time next to the 50 us target as a ratio.
-class RatioReporter : public benchmark::ConsoleReporter {
+class RatioReporter : public testing::PlainCountersReporter {
  public:
-  RatioReporter() : ConsoleReporter(OO_Tabular) {}
   void ReportRuns(const std::vector<Run>& runs) override {
-    ConsoleReporter::ReportRuns(runs);
+    PlainCountersReporter::ReportRuns(runs);
     for (const Run& r : runs)
       if (r.benchmark_name() == "BM_ControlCycle" && r.run_type == Run::RT_Iteration) {
         // Both in the benchmark's unit (us); wall time counts on a shared machine.
@@ -79,18 +81,20 @@ class RatioReporter : public benchmark::ConsoleReporter {
 }  // namespace
 }  // namespace cocarry
 
+void print_help() {
+  std::printf(
+      "usage: bench_control [Google Benchmark flags]\n\n"
+      "One full control cycle (both arms: IK + compliance; base follower) and one arm's compliance\n"
+      "step, with the cycle's time against its %.0f us target. No options of its own.\n\n",
+      cocarry::kTargetUs);
+  benchmark::PrintDefaultHelp();
+}
+
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
+  benchmark::Initialize(&argc, argv, print_help);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  bool json = false;
-  for (int i = 1; i < argc; ++i)
-    if (std::string(argv[i]).find("--benchmark_format=json") == 0) json = true;
-  if (json) {
-    benchmark::RunSpecifiedBenchmarks();
-  } else {
-    cocarry::RatioReporter reporter;
-    benchmark::RunSpecifiedBenchmarks(&reporter);
-  }
+  cocarry::RatioReporter reporter;
+  cocarry::testing::run_benchmarks(argc, argv, reporter);
   benchmark::Shutdown();
   return 0;
 }

@@ -332,10 +332,21 @@ int main(int argc, char** argv) {
       g_trace = argv[++i];
     } else if (!std::strcmp(argv[i], "--rendered-repeat") && i + 1 < argc) {
       rendered_repeat = static_cast<int>(parse_number(argv[++i], "--rendered-repeat", 1, 1000));
+    } else if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
+      std::printf(
+          "usage: bench_people [options]\n\n"
+          "Leg/trunk detection and person tracking on synthetic and rendered laser scans: precision,\n"
+          "recall, partner ID switches, track losses, CPU per scan pair.\n\n"
+          "options:\n"
+          "  --json               print the figures as JSON\n"
+          "  --seed N             first seed of the synthetic scenarios (default 1)\n"
+          "  --repeat N           seeds per synthetic scenario (default 3)\n"
+          "  --rendered-repeat N  seeds per rendered scene (default 3)\n"
+          "  --trace SCENE        print one rendered scene's tracks scan by scan\n"
+          "  --help               show this help\n");
+      return 0;
     } else {
-      std::fprintf(
-          stderr,
-          "usage: bench_people [--json] [--seed N] [--repeat N] [--rendered-repeat N] [--trace SCENE]\n");
+      std::fprintf(stderr, "bench_people: unknown option '%s' (try --help)\n", argv[i]);
       return 2;
     }
   }

@@ -6,8 +6,9 @@
 // depth noise sigma = 1.425e-3 z^2), at 160x120 and 640x480: the table static, carried
 // (table and camera moving, the human's end lifted), and carried with the robot's hands
 // and the human occluding. Or, with --tum DIR, a recorded sequence in the TUM RGB-D
-// layout (object_groundtruth.txt = T_camera_object; intrinsics assumed Kinect, fx = 525
-// at 640 px, scaled to the image width); its table model is fused from the first
+// layout (object_groundtruth.txt = T_camera_object; intrinsics and depth scale from its
+// calibration.txt, which `cocarry record` writes; without one a Kinect is assumed, fx = 525
+// at 640 px scaled to the image width, 5000 per metre); its table model is fused from the first
 // --tum-model-frames frames nearest the table with their ground-truth poses (the stand-in
 // for the checkerboard training), and those frames are not scored.
 //
@@ -31,10 +32,12 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -175,9 +178,32 @@ const T* nearest(const std::vector<std::pair<double, T>>& v, double t, double to
   return best;
 }
 
+// calibration.txt of a sequence ("fx fy cx cy width height depth_scale", as `cocarry
+// record` writes it), or nullopt without the file.
+struct TumCamera {
+  CameraIntrinsics K;
+  double depth_scale = 5000.0;
+};
+std::optional<TumCamera> load_tum_camera(const std::filesystem::path& dir) {
+  if (!std::filesystem::exists(dir / "calibration.txt")) return std::nullopt;
+  const auto lines = read_lines(dir / "calibration.txt");
+  if (lines.size() != 1 || lines[0].second.size() != 6)
+    throw std::runtime_error((dir / "calibration.txt").string() +
+                             ": expected one line 'fx fy cx cy width height depth_scale'");
+  const std::vector<std::string>& v = lines[0].second;
+  TumCamera c;
+  c.K.fx = lines[0].first, c.K.fy = std::stod(v[0]), c.K.cx = std::stod(v[1]), c.K.cy = std::stod(v[2]);
+  c.K.width = std::stoi(v[3]), c.K.height = std::stoi(v[4]);
+  c.depth_scale = std::stod(v[5]);
+  if (!(c.K.fx > 0 && c.K.fy > 0 && c.K.width > 0 && c.K.height > 0 && c.depth_scale > 0))
+    throw std::runtime_error((dir / "calibration.txt").string() + ": values must be positive");
+  return c;
+}
+
 Sequence load_tum(const std::filesystem::path& dir) {
   Sequence seq;
   seq.name = "tum:" + dir.filename().string();
+  const std::optional<TumCamera> camera = load_tum_camera(dir);
   const auto rgb = read_lines(dir / "rgb.txt");
   const auto depth = read_lines(dir / "depth.txt");
   const auto gt = read_lines(dir / "groundtruth.txt");
@@ -192,7 +218,12 @@ Sequence load_tum(const std::filesystem::path& dir) {
     if (bgr.empty() || dep.empty() || dep.type() != CV_16U) throw std::runtime_error("bad images at " + r[0]);
     Frame f;
     f.rgbd.stamp_s = t;
-    f.rgbd.intrinsics = test::kinect_intrinsics(bgr.cols, bgr.rows);
+    if (camera && (camera->K.width != bgr.cols || camera->K.height != bgr.rows))
+      throw std::runtime_error("calibration.txt is for " + std::to_string(camera->K.width) + "x" +
+                               std::to_string(camera->K.height) + ", images are " + std::to_string(bgr.cols) +
+                               "x" + std::to_string(bgr.rows));
+    f.rgbd.intrinsics = camera ? camera->K : test::kinect_intrinsics(bgr.cols, bgr.rows);
+    const float depth_scale = camera ? static_cast<float>(camera->depth_scale) : 5000.0f;
     f.rgbd.rgb.resize(3 * bgr.cols * bgr.rows);
     f.rgbd.depth_m.resize(bgr.cols * bgr.rows);
     for (int v = 0; v < bgr.rows; ++v)
@@ -200,7 +231,7 @@ Sequence load_tum(const std::filesystem::path& dir) {
         const cv::Vec3b px = bgr.at<cv::Vec3b>(v, u);
         const int i = v * bgr.cols + u;
         f.rgbd.rgb[3 * i] = px[2], f.rgbd.rgb[3 * i + 1] = px[1], f.rgbd.rgb[3 * i + 2] = px[0];
-        f.rgbd.depth_m[i] = dep.at<std::uint16_t>(v, u) / 5000.0f;
+        f.rgbd.depth_m[i] = dep.at<std::uint16_t>(v, u) / depth_scale;
       }
     f.T_world_camera = tum_pose(*c);
     f.T_camera_object = tum_pose(*o);
@@ -327,9 +358,19 @@ int main(int argc, char** argv) {
       global = false;
     } else if (a == "--help" || a == "-h") {
       std::printf(
-          "usage: bench_tracking [--frames N] [--json] [--tum DIR [--tum-model-frames K]]\n"
-          "                      [--methods surfel,gicp,ndt] [--no-global]\n"
-          "Surfel tracker vs PCL GICP and NDT on the same frames (see the source header).\n");
+          "usage: bench_tracking [options]\n\n"
+          "The surfel tracker vs PCL GICP and NDT on the same frames (see the source header).\n"
+          "Errors are over the frames a method tracked (n/a when none); a speed-up is against\n"
+          "GICP's median time, n/a when GICP tracked no frame of the sequence.\n\n"
+          "options:\n"
+          "  --frames N              frames per synthetic sequence (default 30, >= 2)\n"
+          "  --tum DIR               a TUM RGB-D sequence instead (cocarry record's layout;\n"
+          "                          calibration.txt gives the camera when present)\n"
+          "  --tum-model-frames K    frames nearest the table that fuse its model (default 5)\n"
+          "  --methods LIST          comma list of surfel, gicp, ndt (default all)\n"
+          "  --no-global             skip the global registration trials\n"
+          "  --json                  print the figures as JSON\n"
+          "  --help                  show this help\n");
       return 0;
     } else {
       std::fprintf(stderr, "bench_tracking: unknown option '%s' (try --help)\n", a.c_str());
@@ -487,32 +528,62 @@ int main(int argc, char** argv) {
       ndt.setInputTarget(target);
       run_method(seq, first_scored, "pcl_ndt", pcl_method(ndt), stats[2]);
     }
+    // A speed-up against GICP only where GICP tracked at least one frame: the time of a
+    // method that never succeeds is no reference.
+    const bool gicp_tracked = stats[1].scored > 0;
     const double gicp_median = percentile(stats[1].ms, 0.5);
     if (!json) {
       std::printf("\nsequence %s %dx%d, %zu frames (%d scored per method max)\n", seq.name.c_str(), seq.width,
                   seq.height, seq.frames.size(), static_cast<int>(seq.frames.size()) - first_scored);
-      std::printf("%-15s %9s %9s %8s %12s %11s %12s %11s %12s %8s %13s\n", "method", "ms_median", "ms_p95",
+      std::printf("%-15s %9s %9s %8s %12s %11s %12s %11s %12s %9s %13s\n", "method", "ms_median", "ms_p95",
                   "Hz", "trans_rmse_m", "trans_max_m", "rot_rmse_deg", "rot_max_deg", "pitch_rmse",
                   "failures", "speedup_gicp");
     }
     js << (si ? "," : "") << "{\"name\":\"" << seq.name << "\",\"resolution\":\"" << seq.width << "x"
        << seq.height << "\",\"frames\":" << seq.frames.size() - first_scored << ",\"methods\":[";
     bool first_method = true;
+    // Errors are over the frames a method tracked; with none there is no error to print.
+    auto cell = [](bool known, double v, int width, int decimals, const char* suffix = "") {
+      char buf[64];
+      if (known)
+        std::snprintf(buf, sizeof buf, "%*.*f%s", width - static_cast<int>(std::strlen(suffix)), decimals, v,
+                      suffix);
+      else
+        std::snprintf(buf, sizeof buf, "%*s", width, "n/a");
+      return std::string(buf);
+    };
+    auto number = [](bool known, double v) {
+      std::ostringstream o;
+      if (known)
+        o << v;
+      else
+        o << "null";
+      return o.str();
+    };
     for (std::size_t m = 0; m < stats.size(); ++m) {
       const MethodStats& s = stats[m];
       if (s.ms.empty()) continue;  // not run (--methods)
       const double med = percentile(s.ms, 0.5), p95 = percentile(s.ms, 0.95);
+      const bool tracked = s.scored > 0;
       const int n = std::max(1, s.scored);
       const double tr = std::sqrt(s.se_t / n), rr = std::sqrt(s.se_r / n), pr = std::sqrt(s.se_pitch / n);
-      const double speedup = med > 0 ? gicp_median / med : 0;
-      if (!json)
-        std::printf("%-15s %9.3f %9.3f %8.1f %12.5f %11.5f %12.4f %11.4f %12.6f %8d %12.1fx\n",
-                    s.name.c_str(), med, p95, 1000.0 / med, tr, s.max_t, rr, s.max_r, pr, s.failures,
-                    speedup);
+      const bool has_speedup = gicp_tracked && tracked && med > 0;
+      const double speedup = has_speedup ? gicp_median / med : 0;
+      const int attempts = s.scored + s.failures;
+      if (!json) {
+        const std::string failures = std::to_string(s.failures) + "/" + std::to_string(attempts);
+        std::printf("%-15s %9.3f %9.3f %8.1f %s %s %s %s %s %9s %s\n", s.name.c_str(), med, p95, 1000.0 / med,
+                    cell(tracked, tr, 12, 5).c_str(), cell(tracked, s.max_t, 11, 5).c_str(),
+                    cell(tracked, rr, 12, 4).c_str(), cell(tracked, s.max_r, 11, 4).c_str(),
+                    cell(tracked, pr, 12, 6).c_str(), failures.c_str(),
+                    cell(has_speedup, speedup, 13, 1, "x").c_str());
+      }
       js << (first_method ? "" : ",") << "{\"name\":\"" << s.name << "\",\"ms_median\":" << med
-         << ",\"ms_p95\":" << p95 << ",\"trans_rmse_m\":" << tr << ",\"trans_max_m\":" << s.max_t
-         << ",\"rot_rmse_deg\":" << rr << ",\"rot_max_deg\":" << s.max_r << ",\"pitch_rmse_rad\":" << pr
-         << ",\"failures\":" << s.failures << ",\"speedup_vs_pcl_gicp\":" << speedup << "}";
+         << ",\"ms_p95\":" << p95 << ",\"frames_tracked\":" << s.scored << ",\"failures\":" << s.failures
+         << ",\"trans_rmse_m\":" << number(tracked, tr) << ",\"trans_max_m\":" << number(tracked, s.max_t)
+         << ",\"rot_rmse_deg\":" << number(tracked, rr) << ",\"rot_max_deg\":" << number(tracked, s.max_r)
+         << ",\"pitch_rmse_rad\":" << number(tracked, pr)
+         << ",\"speedup_vs_pcl_gicp\":" << number(has_speedup, speedup) << "}";
       first_method = false;
     }
     js << "]}";

@@ -21,6 +21,7 @@
 #include "sim/sensors/rgbd_renderer.hpp"
 #include "sim/sensors/world_scene.hpp"
 #include "sim/world/world.hpp"
+#include "tests/support/bench_report.hpp"
 #include "tests/support/robot_files.hpp"
 
 namespace {
@@ -205,6 +206,18 @@ void print_summary(const char* name, Fixture& f) {
       s300.params().scan_rate_hz, chest.params().scan_rate_hz, 100.0 * load);
 }
 
+void print_help() {
+  std::printf(
+      "usage: bench_sensors [--no-summary] [Google Benchmark flags]\n\n"
+      "RGB-D frames with the full Kinect error model vs the raw Embree cost of the same rays, and\n"
+      "both lasers (fps, scans_per_s), then a summary of the sensors' CPU\n"
+      "load on the carry scenes.\n\n"
+      "options:\n"
+      "  --no-summary  run the Google Benchmark cases only (e.g. to profile one of them)\n"
+      "  --help        show this help\n\n");
+  benchmark::PrintDefaultHelp();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -232,9 +245,10 @@ int main(int argc, char** argv) {
       --argc;
       break;
     }
-  benchmark::Initialize(&argc, argv);
+  benchmark::Initialize(&argc, argv, print_help);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
+  cocarry::testing::PlainCountersReporter reporter;
+  cocarry::testing::run_benchmarks(argc, argv, reporter);
   benchmark::Shutdown();
   if (!summary) return 0;
   print_summary("world carry scene, parcours1", fixture());

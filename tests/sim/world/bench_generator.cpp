@@ -48,10 +48,25 @@ int main(int argc, char** argv) {
   int n = 30;
   ParcoursGeneratorParams params;
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--random-table") == 0)
+    if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0) {
+      std::printf(
+          "usage: bench_generator [N] [--random-table]\n\n"
+          "The varied population of partners with the ideal passive partner on parcours 1 and 2, then\n"
+          "generated parcours per difficulty (layouts drawn, redrawn, infeasible, and why).\n\n"
+          "options:\n"
+          "  N               seeds per population and difficulty (default 30)\n"
+          "  --random-table  generated rooms with a random table each (default: the paper's)\n"
+          "  --help          show this help\n");
+      return 0;
+    }
+    if (std::strcmp(argv[i], "--random-table") == 0) {
       params.random_table = true;
-    else
-      n = std::max(1, std::atoi(argv[i]));
+    } else if (const int v = std::atoi(argv[i]); v >= 1 && std::to_string(v) == argv[i]) {
+      n = v;
+    } else {
+      std::fprintf(stderr, "bench_generator: unknown argument '%s' (try --help)\n", argv[i]);
+      return 2;
+    }
   }
   const cocarry::hw::RobotDescription robot = cocarry::testing::load_cosero();
   for (const char* name : {"parcours1", "parcours2"}) {

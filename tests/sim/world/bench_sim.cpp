@@ -2,9 +2,12 @@
 // The robot side is the tests' passive follower at 100 Hz, so the trial is a real carry.
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
+
 #include "hw/robot/urdf_loader.hpp"
 #include "sim/world/passive_follower.hpp"
 #include "sim/world/world.hpp"
+#include "tests/support/bench_report.hpp"
 #include "tests/support/robot_files.hpp"
 
 namespace cocarry::sim {
@@ -42,4 +45,24 @@ BENCHMARK_CAPTURE(BM_WorldStep, parcours2, "parcours2")->Unit(benchmark::kMicros
 }  // namespace
 }  // namespace cocarry::sim
 
-BENCHMARK_MAIN();
+namespace {
+
+void print_help() {
+  std::printf(
+      "usage: bench_sim [Google Benchmark flags]\n\n"
+      "One physics step of the world carrying the table with the passive follower, on parcours 1\n"
+      "and 2, as real_time_factor (simulated seconds per wall second; target 500). No options of\n"
+      "its own.\n\n");
+  benchmark::PrintDefaultHelp();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv, print_help);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  cocarry::testing::PlainCountersReporter reporter;
+  cocarry::testing::run_benchmarks(argc, argv, reporter);
+  benchmark::Shutdown();
+  return 0;
+}
