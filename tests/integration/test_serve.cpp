@@ -671,9 +671,13 @@ int count_of(const std::string& text, const std::string& what) {
 // incomplete (text and --json), exit 130, the trials in flight abandoned at once.
 TEST(Serve, InterruptedExperimentReportsTheFinishedTrialsAsIncompleteAndExits130) {
   const auto dir = make_temp_dir("interrupt");
+  // A 3 m straight carry: a trial takes a fraction of parcours 1's time.
+  std::ofstream(dir / "short.json")
+      << R"({"name":"short","waypoints":[],"goal":{"table":{"x":3,"y":0}},"table_start":{"x":0,"y":0},)"
+         R"("robot_start":{"x":-2.75,"y":0},"human_start":{"x":0.8,"y":0,"yaw_deg":180}})";
   for (const bool json : {false, true}) {
     SCOPED_TRACE(json ? "--json" : "table");
-    std::vector<std::string> args = {"experiment", "--parcours", "parcours1",
+    std::vector<std::string> args = {"experiment", "--parcours", (dir / "short.json").string(),
                                      "--trials",   "8",          "--threads",
                                      "2",          "--data",     (dir / "data").string()};
     // The JSON run keeps the reference runs, so that SIGINT may land in one of them too.
@@ -704,7 +708,7 @@ TEST(Serve, InterruptedExperimentReportsTheFinishedTrialsAsIncompleteAndExits130
       ASSERT_EQ(doc.at("results").size(), static_cast<std::size_t>(finished));
       for (const auto& r : doc.at("results")) EXPECT_NE(r.at("failure"), "aborted") << r.dump();
     } else {
-      EXPECT_NE(out.find("Durations in seconds to reach the waypoints and the goal, parcours1"),
+      EXPECT_NE(out.find("Durations in seconds to reach the waypoints and the goal, short"),
                 std::string::npos)
           << out;
       EXPECT_NE(out.find(incomplete + "\n"), std::string::npos) << out;
