@@ -348,7 +348,7 @@ void add_carry_routes(Router& router, CarryService& service) {
        BodyKind::kNone,
        {"format"},
        nullptr,
-       {},
+       {{200, schema_ref("Trace")}},
        "application/json",
        {{"format", format_schema()}}},
       [s](const ApiRequest& request) {

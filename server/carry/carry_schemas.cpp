@@ -63,6 +63,17 @@ void add_carry_schemas(Router& router) {
                                    {"id", "type", "state", "phase", "created_at", "started_at", "finished_at",
                                     "progress", "request", "result", "error", "experiment"}));
   router.add_schema("TaskList", page_of("tasks", "Task"));
+  // sim/trial/trial_trace.hpp: column-oriented; numbers, the phase's strings, null where a
+  // column has no value.
+  router.add_schema(
+      "Trace",
+      object(
+          {{"rate_hz", {{"type", "number"}, {"exclusiveMinimum", 0}}},
+           {"rows", {{"type", "integer"}, {"minimum", 0}}},
+           {"names", {{"type", "array"}, {"items", kString}, {"minItems", 1}}},
+           {"columns",
+            {{"type", "object"}, {"additionalProperties", {{"type", "array"}, {"items", json::object()}}}}}},
+          {"rate_hz", "rows", "names", "columns"}));
 
   const json trial = object({{"id", kInteger},
                              {"state", task_state},

@@ -202,7 +202,10 @@ async function main() {
     const task = (await call("POST", "/api/tasks", { json: { parcours: "mine", max_sim_time_s: 2 }, expect: 201 })).value;
     await until("the fast task", async () => finished((await call("GET", `/api/tasks/${task.id}`)).value.state));
     await call("POST", `/api/tasks/${task.id}/cancel`, { expect: 409 });
+    await call("GET", `/api/tasks/${task.id}/trace`, { expect: 200 });
+    await call("GET", `/api/tasks/${task.id}/trace?format=xml`, { expect: 400 });
     await call("DELETE", `/api/tasks/${task.id}`, { expect: 204 });
+    await call("GET", `/api/tasks/${task.id}/trace`, { expect: 404 });
     await call("GET", `/api/tasks/${task.id}`, { expect: 404 });
 
     log("an experiment: submit, poll, list, resume (409), cancel (409), delete");
@@ -230,6 +233,7 @@ async function main() {
     await call("GET", "/api/surfels/associations", { expect: 200 });
     await call("GET", "/api/telemetry", { expect: 200 });
     await call("DELETE", `/api/tasks/${live.id}`, { expect: 409 });
+    await call("GET", `/api/tasks/${live.id}/trace`, { expect: 409 });
     await call("DELETE", "/api/parcours/mine", { expect: 409 });
     await call("POST", `/api/tasks/${live.id}/cancel`, { expect: 200 });
     await until("the live task to stop", async () => finished((await call("GET", `/api/tasks/${live.id}`)).value.state));
