@@ -330,18 +330,29 @@ int run_experiment_command(const ExperimentOptions& options) {
   spec.threads = options.threads;
   spec.trial.trace_rate_hz = 0;  // the results are what an experiment keeps
   const bool tty = isatty(fileno(stderr));
+  const int in_parallel = sim::experiment_threads(spec);
+  const auto started = std::chrono::steady_clock::now();
   int failed = 0;
+  // Trials are named by their seed (they finish out of order); the ETA assumes the trials
+  // left take as long as those done, in parallel as now.
   auto progress = [&](const sim::TrialResult& r, int finished, int total) {
     failed += r.success ? 0 : 1;
+    const double elapsed_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    const int eta_s = static_cast<int>(std::lround(elapsed_s / finished * (total - finished)));
+    const int running = std::min(in_parallel, total - finished);
+    char status[128];
+    std::snprintf(status, sizeof status, "%d/%d done, %d running, %d failed, ETA %d:%02d", finished, total,
+                  running, failed, eta_s / 60, eta_s % 60);
     if (tty) {
       const int width = 30, filled = width * finished / total;
-      std::fprintf(stderr, "\r[%.*s%*s] %d/%d trials, %d failed", filled, "##############################",
-                   width - filled, "", finished, total, failed);
+      std::fprintf(stderr, "\r\033[K[%.*s%*s] %s", filled, "##############################", width - filled,
+                   "", status);
       if (finished == total) std::fprintf(stderr, "\n");
     } else {
-      std::fprintf(stderr, "trial %d/%d (seed %llu): %s%s%s\n", finished, total,
-                   static_cast<unsigned long long>(r.seed), r.success ? "success" : r.failure_cause.c_str(),
-                   r.success ? "" : ": ", r.failure.c_str());
+      std::fprintf(stderr, "seed %llu: %s%s%s (%s)\n", static_cast<unsigned long long>(r.seed),
+                   r.success ? "success" : r.failure_cause.c_str(), r.success ? "" : ": ", r.failure.c_str(),
+                   status);
     }
   };
   std::vector<sim::TrialResult> results;

@@ -51,6 +51,11 @@ class CancelObserver final : public TrialObserver {
 
 }  // namespace
 
+int experiment_threads(const ExperimentSpec& spec) {
+  return std::clamp(spec.threads > 0 ? spec.threads : static_cast<int>(std::thread::hardware_concurrency()),
+                    1, std::max(spec.trials, 1));
+}
+
 TrialResult run_experiment_trial(const ExperimentSpec& spec, int index, TrialObserver* observer) {
   const TrialConfig config = experiment_trial(spec, index);
   TrialResult result = run_trial(config, observer);
@@ -85,9 +90,7 @@ std::vector<TrialResult> run_experiment(const ExperimentSpec& spec, const TrialD
                                         const std::atomic<bool>* cancel) {
   if (spec.trials < 1)
     throw std::invalid_argument("experiment.trials: must be >= 1, got " + std::to_string(spec.trials));
-  const int threads =
-      std::clamp(spec.threads > 0 ? spec.threads : static_cast<int>(std::thread::hardware_concurrency()), 1,
-                 spec.trials);
+  const int threads = experiment_threads(spec);
   std::vector<std::optional<TrialResult>> results(spec.trials);
   std::atomic<int> next{0};
   int finished = 0;

@@ -50,6 +50,9 @@ TrialConfig experiment_trial(const ExperimentSpec& spec, int index);
 // its reference run) the result's failure is kAbortedFailure and it has no reference.
 TrialResult run_experiment_trial(const ExperimentSpec& spec, int index, TrialObserver* observer = nullptr);
 
+// Trials run at once: spec.threads (0: one per core), at most spec.trials.
+int experiment_threads(const ExperimentSpec& spec);
+
 // Called from worker threads (serialised by the runner) as each trial finishes, with
 // the number finished so far.
 using TrialDone = std::function<void(const TrialResult& result, int finished, int total)>;

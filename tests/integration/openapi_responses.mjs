@@ -169,7 +169,7 @@ const finished = (s) => ["succeeded", "failed", "canceled", "interrupted"].inclu
 
 async function main() {
   const dataDir = mkdtempSync(join(tmpdir(), "cocarry-openapi-"));
-  const { child, url } = await startServer(dataDir);
+  let { child, url } = await startServer(dataDir);
   base = url.replace(/\/$/, "");
   try {
     doc = await (await fetch(base + "/api/openapi.json")).json();
@@ -255,14 +255,24 @@ async function main() {
     await call("POST", "/api/experiments/999/resume", { expect: 404 });
     await call("POST", "/api/echo", { raw: "[".repeat(2 * 1024 * 1024), expect: 413 });
 
-    // Resuming needs a server killed during an experiment (test_faults does that).
-    const no2xx = new Set(["POST /api/experiments/{id}/resume"]);
+    log("an experiment the server's kill -9 interrupted: resumed after the restart");
+    const cut = (await call("POST", "/api/experiments", { json: { parcours: "parcours1", trials: 2, max_sim_time_s: 1000 }, expect: 201 })).value;
+    await until("a trial to run", async () => (await call("GET", `/api/experiments/${cut.id}`)).value.trials.some((t) => t.state === "running"));
+    child.kill("SIGKILL");
+    await new Promise((r) => child.once("exit", r));
+    ({ child, url } = await startServer(dataDir));
+    base = url.replace(/\/$/, "");
+    await call("GET", `/api/experiments/${cut.id}`, { expect: 200 });
+    await call("POST", `/api/experiments/${cut.id}/resume`, { expect: 200 });
+    await call("POST", `/api/experiments/${cut.id}/cancel`, { expect: 200 });
+    await until("the resumed experiment to stop", async () => finished((await call("GET", `/api/experiments/${cut.id}`)).value.state));
+
     let covered = 0;
     for (const name of operations) {
       const statuses = answered.get(name) ?? new Set();
       const ok = [...statuses].some((s) => s < 300);
       if (ok) covered++;
-      else if (!no2xx.has(name)) fail(`${name}: never answered with a documented 2xx (saw ${[...statuses].join(", ") || "nothing"})`);
+      else fail(`${name}: never answered with a documented 2xx (saw ${[...statuses].join(", ") || "nothing"})`);
       if (statuses.size === 0) fail(`${name}: never exercised`);
     }
     log(`${covered} of ${operations.length} operations answered 2xx matching their schemas; ${failures.length} failure(s)`);

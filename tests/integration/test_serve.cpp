@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -684,7 +685,7 @@ TEST(Serve, InterruptedExperimentReportsTheFinishedTrialsAsIncompleteAndExits130
     args.push_back(json ? "--json" : "--no-reference");
     const fs::path err = dir / (json ? "err_json.txt" : "err_table.txt");  // not the last run's lines
     Process p(args, err);
-    ASSERT_TRUE(wait_for_text(err, "trial 1/8", 240s)) << slurp(err);
+    ASSERT_TRUE(wait_for_text(err, "(1/8 done, ", 240s)) << slurp(err);
     p.signal(SIGINT);
     const auto t0 = Clock::now();
     const auto [out, code] = finish(p, 30s);
@@ -693,9 +694,14 @@ TEST(Serve, InterruptedExperimentReportsTheFinishedTrialsAsIncompleteAndExits130
     EXPECT_EQ(*code, 130) << slurp(err);
     EXPECT_LT(stop_s, 10.0) << "the trials in flight were not abandoned";
     const std::string log = slurp(err);
-    const int finished = count_of(log, "\ntrial ");  // one progress line per finished trial
+    const int finished = count_of(log, " done, ");  // one progress line per finished trial
     ASSERT_GE(finished, 1) << log;
     ASSERT_LT(finished, 8) << "the experiment was not interrupted: test is not testing";
+    // Trials are named by seed, with what is done, running and failed, and an ETA.
+    EXPECT_TRUE(std::regex_search(
+        log,
+        std::regex(R"((^|\n)seed [1-8]: [a-z_]+.*\(1/8 done, 2 running, [01] failed, ETA \d+:\d\d\)\n)")))
+        << log;
     const std::string incomplete =
         "INCOMPLETE: interrupted after " + std::to_string(finished) + " of 8 trials";
     EXPECT_NE(log.find("cocarry: experiment: " + incomplete), std::string::npos) << log;
