@@ -156,6 +156,17 @@ OptionError set_parcours(std::string_view v, Options& o) {
   return std::nullopt;
 }
 template <class Options>
+OptionError set_parcours_or_generated(std::string_view v, Options& o) {
+  if (v == "generated" || v.starts_with("generated:")) {
+    const std::string_view difficulty = v == "generated" ? "paper" : v.substr(10);
+    if (difficulty != "easy" && difficulty != "paper" && difficulty != "hard")
+      return "expected generated, generated:easy, generated:paper or generated:hard, got '" + std::string(v) +
+             "'";
+    o.generated_difficulty = std::string(difficulty);
+  }
+  return set_parcours(v, o);
+}
+template <class Options>
 OptionError set_table(std::string_view v, Options& o) {
   if (v != "paper" && v != "random") return "expected paper or random, got '" + std::string(v) + "'";
   o.random_table = v == "random";
@@ -210,9 +221,17 @@ constexpr std::string_view kLearnHelp =
     "with --model FILE: learn the model and save it there when the file does not exist";
 
 const OptionSpec<RunOptions> kRunOptions[] = {
-    {"--parcours", "NAME|FILE", "parcours to carry through (parcours1, parcours2 or a JSON file); required",
-     set_parcours<RunOptions>},
-    {"--seed", "N", "seed of the trial (default 1)", set_seed<RunOptions>},
+    {"--parcours", "NAME|FILE|generated[:DIFFICULTY]",
+     "parcours to carry through (parcours1, parcours2, a JSON file, or generated from the seed as in an "
+     "experiment); required",
+     set_parcours_or_generated<RunOptions>},
+    {"--population", "paper|varied",
+     "the paper's guide (default) or the one an experiment draws for this seed", set_population<RunOptions>},
+    {"--human", "paper|varied", "the same as --population", set_population<RunOptions>},
+    {"--table", "paper|random", "with a generated parcours: the paper's table (default) or the seed's",
+     set_table<RunOptions>},
+    {"--seed", "N", "seed of the trial (default 1); with an experiment's options, its trial of this seed",
+     set_seed<RunOptions>},
     {"--json", "", "print the result as JSON", set_json<RunOptions>},
     {"--trace", "FILE", "write the trial's trace (10 Hz: poses, commands, forces, tracker) as CSV",
      [](std::string_view v, RunOptions& o) -> Error {
@@ -230,16 +249,7 @@ const OptionSpec<ExperimentOptions> kExperimentOptions[] = {
     {"--parcours", "NAME|FILE|generated[:DIFFICULTY]",
      "parcours of the experiment, or one generated per trial from its seed (easy, paper or hard; "
      "default paper); required",
-     [](std::string_view v, ExperimentOptions& o) -> Error {
-       if (v == "generated" || v.starts_with("generated:")) {
-         const std::string_view difficulty = v == "generated" ? "paper" : v.substr(10);
-         if (difficulty != "easy" && difficulty != "paper" && difficulty != "hard")
-           return "expected generated, generated:easy, generated:paper or generated:hard, got '" +
-                  std::string(v) + "'";
-         o.generated_difficulty = std::string(difficulty);
-       }
-       return set_parcours(v, o);
-     }},
+     set_parcours_or_generated<ExperimentOptions>},
     {"--population", "paper|varied",
      "the paper's guide for every trial (default) or one drawn per trial (the API's population)",
      set_population<ExperimentOptions>},

@@ -31,7 +31,7 @@ namespace cocarry::cli {
 namespace {
 
 // Loads a parcours by name or file; prints the reason and returns false on bad input.
-// generated_too: the command also takes generated[:DIFFICULTY] (experiment), which an unknown
+// generated_too: the command also takes generated[:DIFFICULTY] (run, experiment), which an unknown
 // name's message then lists.
 bool load(const std::string& name_or_path, sim::Parcours& out, bool generated_too = false) {
   const std::vector<std::string> builtins = sim::builtin_parcours_names();
@@ -289,12 +289,44 @@ int run_generate_parcours_command(const GenerateParcoursOptions& options) {
   return 0;
 }
 
+namespace {
+
+// The experiment of the options' parcours (or generated rooms), population and table,
+// from the options' seed; false after printing the reason on bad input.
+template <class Options>
+bool experiment_spec(const Options& options, sim::ExperimentSpec& spec) {
+  if (!options.generated_difficulty.empty())
+    spec.generated = sim::GeneratedParcoursSpec{*sim::difficulty_from_string(options.generated_difficulty),
+                                                options.random_table};
+  else if (options.random_table) {
+    std::fprintf(stderr, "cocarry: --table random: only with --parcours generated[:DIFFICULTY]\n");
+    return false;
+  }
+  if (!spec.generated && !load(options.parcours, spec.trial.parcours, true)) return false;
+  // The parcours' table's model; other tables' (generated rooms) come from the same cache.
+  spec.models = load_robot_knowledge(options.store, spec.trial);
+  if (!spec.models) return false;
+  spec.population = *sim::population_from_string(options.population);
+  spec.trial.seed = options.seed;
+  return true;
+}
+
+}  // namespace
+
 int run_trial_command(const RunOptions& options) {
   if (!options.trace_file.empty() && !writable_later("--trace", options.trace_file)) return 2;
+  // The first trial of a one-trial experiment from this seed: the same human, room and
+  // table as that seed's trial in any experiment with these options.
+  sim::ExperimentSpec spec;
+  if (!experiment_spec(options, spec)) return 2;
+  spec.trials = 1;
   sim::TrialConfig config;
-  if (!load(options.parcours, config.parcours)) return 2;
-  if (!load_robot_knowledge(options.store, config)) return 2;
-  config.seed = options.seed;
+  try {
+    config = sim::experiment_trial(spec, 0);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cocarry: run: %s\n", e.what());
+    return 1;
+  }
   config.render_threads = 2;
   if (options.trace_file.empty()) config.trace_rate_hz = 0;
   const sim::TrialResult result = sim::run_trial(config);
@@ -312,20 +344,8 @@ int run_experiment_command(const ExperimentOptions& options) {
   // Ctrl-C (or SIGTERM) stops the trials in flight; the finished ones are still reported.
   InterruptWatch watch;
   sim::ExperimentSpec spec;
-  if (!options.generated_difficulty.empty())
-    spec.generated = sim::GeneratedParcoursSpec{*sim::difficulty_from_string(options.generated_difficulty),
-                                                options.random_table};
-  else if (options.random_table) {
-    std::fprintf(stderr, "cocarry: --table random: only with --parcours generated[:DIFFICULTY]\n");
-    return 2;
-  }
-  if (!spec.generated && !load(options.parcours, spec.trial.parcours, true)) return 2;
-  // The parcours' table's model; other tables' (generated rooms) come from the same cache.
-  spec.models = load_robot_knowledge(options.store, spec.trial);
-  if (!spec.models) return 2;
-  spec.population = *sim::population_from_string(options.population);
+  if (!experiment_spec(options, spec)) return 2;
   spec.reference = options.reference;
-  spec.trial.seed = options.seed;
   spec.trials = options.trials;
   spec.threads = options.threads;
   spec.trial.trace_rate_hz = 0;  // the results are what an experiment keeps

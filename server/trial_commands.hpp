@@ -34,7 +34,12 @@ struct RobotFilesOptions {
 
 struct RunOptions {
   RobotFilesOptions store;
-  std::string parcours;  // built-in name or a JSON file
+  // As ExperimentOptions': `run --seed N` with an experiment's parcours, population and
+  // table runs that experiment's trial of seed N (its trace, its result).
+  std::string parcours;              // a name, a file, or "generated[:difficulty]"
+  std::string generated_difficulty;  // set when parcours is "generated...": easy, paper or hard
+  std::string population = "paper";  // paper or varied
+  bool random_table = false;         // generated parcours only
   std::uint64_t seed = 1;
   bool json = false;
   std::string trace_file;  // --trace: the trial's trace as CSV (sim/trial/trial_trace.hpp)

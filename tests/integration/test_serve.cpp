@@ -802,13 +802,15 @@ TEST(Serve, RecordRefusesANonEmptyFolderCarriesItsCalibrationAndMarksAnInterrupt
 }
 
 // An unknown parcours on the command line is refused as over HTTP: one line listing the
-// available ones (generated too where the command takes it), exit 2, nothing created.
+// available ones (generated too), exit 2, nothing created; so is a random table in a fixed room.
 TEST(Serve, UnknownParcoursOnTheCommandLineListsTheAvailableOnes) {
   const auto dir = make_temp_dir("parcours");
   const std::pair<std::vector<std::string>, std::string> cases[] = {
       {{"run", "--parcours", "atlantis", "--data", (dir / "data").string()},
-       "cocarry: --parcours atlantis: unknown parcours 'atlantis'; available: parcours1, parcours2 (or a "
-       "parcours JSON file)\n"},
+       "cocarry: --parcours atlantis: unknown parcours 'atlantis'; available: parcours1, parcours2, "
+       "generated[:easy|paper|hard] (or a parcours JSON file)\n"},
+      {{"run", "--parcours", "parcours1", "--table", "random", "--data", (dir / "data").string()},
+       "cocarry: --table random: only with --parcours generated[:DIFFICULTY]\n"},
       {{"experiment", "--parcours", "atlantis", "--trials", "2", "--data", (dir / "data").string()},
        "cocarry: --parcours atlantis: unknown parcours 'atlantis'; available: parcours1, parcours2, "
        "generated[:easy|paper|hard] (or a parcours JSON file)\n"},

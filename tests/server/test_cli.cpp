@@ -151,6 +151,16 @@ TEST(Cli, ExperimentTakesTheApisNamesAndRanges) {
     EXPECT_EQ(e.seed, 4294966296u);
   }
   EXPECT_EQ(parse({"run", "--parcours", "parcours1", "--seed", "4294967295"}).outcome, ParseOutcome::kRun);
+  // run takes an experiment's trial selection, so one trial of it can be re-run and traced.
+  const auto r = parse(
+      {"run", "--parcours", "generated:hard", "--human", "varied", "--table", "random", "--seed", "17"});
+  ASSERT_EQ(r.outcome, ParseOutcome::kRun) << r.text;
+  const auto& run = std::get<RunOptions>(r.options);
+  EXPECT_EQ(run.generated_difficulty, "hard");
+  EXPECT_EQ(run.population, "varied");
+  EXPECT_TRUE(run.random_table);
+  EXPECT_EQ(run.seed, 17u);
+  EXPECT_EQ(parse({"run", "--parcours", "generated:odd"}).outcome, ParseOutcome::kError);
   EXPECT_EQ(parse({"experiment", "--parcours", "parcours1", "--population", "odd"}).outcome,
             ParseOutcome::kError);
 }
