@@ -13,4 +13,4 @@ add_test(NAME browser_dashboard
           --web ${COCARRY_SOURCE_DIR}/web
           --chromium ${COCARRY_CHROMIUM}
           --out ${CMAKE_BINARY_DIR}/artifacts/browser)
-set_tests_properties(browser_dashboard PROPERTIES LABELS "browser;integration" TIMEOUT 900)
+set_tests_properties(browser_dashboard PROPERTIES ${COCARRY_TEST_CORE} LABELS "browser;integration" TIMEOUT 900)

@@ -18,7 +18,7 @@ function(cocarry_fuzz_target name)
     target_link_libraries(replay_${name} PRIVATE ${ARG_LIBS})
     target_compile_definitions(replay_${name} PRIVATE COCARRY_SOURCE_DIR="${COCARRY_SOURCE_DIR}")
     add_test(NAME fuzz_replay_${name} COMMAND replay_${name} ${COCARRY_FUZZ_CORPUS}/${name})
-    set_tests_properties(fuzz_replay_${name} PROPERTIES LABELS "fuzz" TIMEOUT 300)
+    set_tests_properties(fuzz_replay_${name} PROPERTIES ${COCARRY_TEST_CORE} LABELS "fuzz" TIMEOUT 300)
   endif()
 endfunction()
 

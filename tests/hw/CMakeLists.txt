@@ -5,6 +5,7 @@ cocarry_test(test_hw_dxl_control_table test_dxl_control_table.cpp LIBS cocarry_h
 cocarry_test(test_hw_dxl_emulator test_dxl_emulator.cpp LIBS cocarry_hw_dxl_emulator LABELS hw)
 cocarry_test(test_hw_dxl_pty test_dxl_pty.cpp LIBS cocarry_hw_dxl_emulator LABELS hw)
 cocarry_bench(bench_hw bench_hw.cpp LIBS cocarry_hw_dxl_emulator)
-# The robot loop through the driver and the emulator on a pty (whole carries: slow).
+# The robot loop through the driver and the emulator on a pty (whole carries: slow). Their
+# time is the serial line's at 1 Mbaud and the real-time pace, not computation (WAITS).
 cocarry_test(test_hw_dxl_in_the_loop test_dxl_in_the_loop.cpp LIBS cocarry_hw_dxl_emulator cocarry_sim_runner
-  LABELS hw slow)
+  LABELS hw slow WAITS)

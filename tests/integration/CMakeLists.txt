@@ -11,12 +11,12 @@ add_subdirectory(carry)
 # The README's curl walk-through, run verbatim against a fresh `cocarry serve`.
 add_test(NAME readme_walkthrough
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_walkthrough.sh $<TARGET_FILE:cocarry> ${COCARRY_SOURCE_DIR}/README.md)
-set_tests_properties(readme_walkthrough PROPERTIES LABELS "integration;readme" TIMEOUT 900)
+set_tests_properties(readme_walkthrough PROPERTIES ${COCARRY_TEST_CORE} LABELS "integration;readme" TIMEOUT 900)
 
 # An installed prefix, moved elsewhere, serves and carries with the source tree hidden.
 add_test(NAME install_relocated
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${COCARRY_SOURCE_DIR})
-set_tests_properties(install_relocated PROPERTIES LABELS integration TIMEOUT 900)
+set_tests_properties(install_relocated PROPERTIES ${COCARRY_TEST_CORE} LABELS integration TIMEOUT 900)
 
 # Every route's answers validated against the OpenAPI document's schemas, with Ajv (a
 # devDependency of web/, installed by deploy/setup.sh).
@@ -25,7 +25,7 @@ if(COCARRY_NODE)
   add_test(NAME openapi_responses
     COMMAND ${COCARRY_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/openapi_responses.mjs
             --cocarry $<TARGET_FILE:cocarry> --web ${COCARRY_SOURCE_DIR}/web)
-  set_tests_properties(openapi_responses PROPERTIES LABELS "integration;openapi" TIMEOUT 600)
+  set_tests_properties(openapi_responses PROPERTIES ${COCARRY_TEST_CORE} LABELS "integration;openapi" TIMEOUT 600)
 else()
   message(WARNING "node not found (deploy/setup.sh installs it): openapi_responses is not registered")
 endif()
