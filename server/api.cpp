@@ -64,17 +64,17 @@ std::string_view status_reason(int status) {
 const std::vector<ProblemTypeDoc>& problem_types() {
   static const std::vector<ProblemTypeDoc> types = {
       {400, kProblemValidation,
-       "the request is not valid: a body field, a query parameter (unknown ones too), malformed or too "
-       "deeply "
-       "nested JSON, a number out of range, a malformed HTTP request; field names the offending value"},
+       "the request is not valid: a body field, a query parameter (unknown ones too), "
+       "malformed or too deeply nested JSON, a number out of range, a malformed HTTP request; "
+       "field names the offending value"},
       {401, kProblemUnauthorized, "the server needs its token (Authorization: Bearer TOKEN)"},
       {403, kProblemForbidden, "a WebSocket upgrade from a foreign origin"},
       {404, kProblemNotFound, "no such route, resource or file"},
       {405, kProblemMethodNotAllowed, "the route exists but not with this method (Allow lists those it has)"},
       {409, kProblemConflict,
-       "the resource's state forbids it: cancel or resume of a finished task or experiment, delete of a "
-       "queued "
-       "or running one, replacing or deleting a built-in parcours, deleting a parcours in use"},
+       "the resource's state forbids it: cancel or resume of a finished task or experiment, "
+       "delete of a queued or running one, replacing or deleting a built-in parcours, "
+       "deleting a parcours in use"},
       {413, kProblemPayloadTooLarge, "the request body exceeds the server's body limit"},
       {415, kProblemUnsupportedMediaType, "the body is not application/json"},
       {426, kProblemUpgradeRequired, "GET /ws without a WebSocket upgrade"},

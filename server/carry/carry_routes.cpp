@@ -88,6 +88,23 @@ json experiment_json(const ExperimentRecord& e, const std::vector<TaskRecord>& t
           {"table", std::move(table)}};
 }
 
+// A cancel that did not take: 404 for no such `what`, 409 naming the state it finished in
+// (finished_state() is asked only then).
+template <class FinishedState>
+void refuse_unless_canceling(CarryService::CancelOutcome outcome, std::string_view what, std::int64_t id,
+                             FinishedState finished_state) {
+  switch (outcome) {
+    case CarryService::CancelOutcome::not_found:
+      throw ApiError(404, "no " + std::string(what) + " with id " + std::to_string(id));
+    case CarryService::CancelOutcome::already_finished:
+      throw ApiError(409, std::string(what) + " " + std::to_string(id) + " has already finished (" +
+                              finished_state() + ")");
+    case CarryService::CancelOutcome::canceled:
+    case CarryService::CancelOutcome::requested:
+      break;
+  }
+}
+
 // Decimal id > 0; anything else names no resource (404).
 std::int64_t parse_id(const ApiRequest& request, std::string_view what) {
   const std::string& text = request.params.at("id");
@@ -320,16 +337,8 @@ void add_carry_routes(Router& router, CarryService& service) {
                {{200, schema_ref("Task")}}},
               [s](const ApiRequest& request) {
                 const std::int64_t id = parse_id(request, "task");
-                switch (s->cancel(id)) {
-                  case CarryService::CancelOutcome::not_found:
-                    throw ApiError(404, "no task with id " + std::to_string(id));
-                  case CarryService::CancelOutcome::already_finished:
-                    throw ApiError(409, "task " + std::to_string(id) + " has already finished (" +
-                                            s->store().task(id).value_or(TaskRecord{}).state + ")");
-                  case CarryService::CancelOutcome::canceled:
-                  case CarryService::CancelOutcome::requested:
-                    break;
-                }
+                refuse_unless_canceling(s->cancel(id), "task", id,
+                                        [&] { return s->store().task(id).value_or(TaskRecord{}).state; });
                 json body = task_json(s->store().task(id).value_or(TaskRecord{}));
                 body["cancel_requested"] = true;
                 return ApiResponse::json(200, body);
@@ -458,16 +467,8 @@ void add_carry_routes(Router& router, CarryService& service) {
        {{200, schema_ref("Experiment")}}},
       [s](const ApiRequest& request) {
         const std::int64_t id = parse_id(request, "experiment");
-        switch (s->cancel_experiment(id)) {
-          case CarryService::CancelOutcome::not_found:
-            throw ApiError(404, "no experiment with id " + std::to_string(id));
-          case CarryService::CancelOutcome::already_finished:
-            throw ApiError(409, "experiment " + std::to_string(id) + " has already finished (" +
-                                    s->store().experiment(id).value_or(ExperimentRecord{}).state + ")");
-          case CarryService::CancelOutcome::canceled:
-          case CarryService::CancelOutcome::requested:
-            break;
-        }
+        refuse_unless_canceling(s->cancel_experiment(id), "experiment", id,
+                                [&] { return s->store().experiment(id).value_or(ExperimentRecord{}).state; });
         const auto e = s->store().experiment(id);
         if (!e) throw ApiError(404, "no experiment with id " + std::to_string(id));
         json body = experiment_json(*e, s->store().experiment_tasks(id));
