@@ -128,6 +128,29 @@ ExperimentRecord read_experiment(const Statement& s) {
   return e;
 }
 
+// One page of `select_from` (a SELECT ... FROM table), newest first, optionally of one
+// state, each row read by `read`.
+template <class Read>
+auto read_page(sqlite3* db, const std::string& select_from, const TaskQuery& query, Read read) {
+  std::string sql = select_from;
+  if (query.state) sql += " WHERE state = ?3";
+  sql += " ORDER BY id DESC LIMIT ?1 OFFSET ?2";
+  Statement s(db, sql.c_str());
+  s.bind(1, static_cast<std::int64_t>(query.limit)).bind(2, static_cast<std::int64_t>(query.offset));
+  if (query.state) s.bind(3, *query.state);
+  std::vector<decltype(read(s))> out;
+  while (s.step()) out.push_back(read(s));
+  return out;
+}
+
+// Rows of `table`, optionally of one state.
+std::int64_t count_rows(sqlite3* db, const std::string& table, const std::optional<std::string>& state) {
+  Statement s(db, ("SELECT COUNT(*) FROM " + table + (state ? " WHERE state = ?1" : "")).c_str());
+  if (state) s.bind(1, *state);
+  s.step();
+  return s.integer(0);
+}
+
 }  // namespace
 
 std::string utc_now_iso8601() {
@@ -217,24 +240,12 @@ std::optional<TaskRecord> Store::task(std::int64_t id) {
 
 std::vector<TaskRecord> Store::tasks(const TaskQuery& query) {
   std::lock_guard lock(impl_->mutex);
-  std::string sql = std::string("SELECT ") + kTaskColumns + " FROM tasks";
-  if (query.state) sql += " WHERE state = ?3";
-  sql += " ORDER BY id DESC LIMIT ?1 OFFSET ?2";
-  Statement s(impl_->db, sql.c_str());
-  s.bind(1, static_cast<std::int64_t>(query.limit)).bind(2, static_cast<std::int64_t>(query.offset));
-  if (query.state) s.bind(3, *query.state);
-  std::vector<TaskRecord> out;
-  while (s.step()) out.push_back(read_task(s));
-  return out;
+  return read_page(impl_->db, std::string("SELECT ") + kTaskColumns + " FROM tasks", query, read_task);
 }
 
 std::int64_t Store::count_tasks(const std::optional<std::string>& state) {
   std::lock_guard lock(impl_->mutex);
-  Statement s(impl_->db,
-              state ? "SELECT COUNT(*) FROM tasks WHERE state = ?1" : "SELECT COUNT(*) FROM tasks");
-  if (state) s.bind(1, *state);
-  s.step();
-  return s.integer(0);
+  return count_rows(impl_->db, "tasks", state);
 }
 
 std::int64_t Store::count_queued_tasks() {
@@ -359,24 +370,13 @@ void Store::update_experiment_result(std::int64_t id, const std::string& result_
 
 std::vector<ExperimentRecord> Store::experiments(const ExperimentQuery& query) {
   std::lock_guard lock(impl_->mutex);
-  std::string sql = "SELECT id, state, request, result, created_at, finished_at FROM experiments";
-  if (query.state) sql += " WHERE state = ?3";
-  sql += " ORDER BY id DESC LIMIT ?1 OFFSET ?2";
-  Statement s(impl_->db, sql.c_str());
-  s.bind(1, static_cast<std::int64_t>(query.limit)).bind(2, static_cast<std::int64_t>(query.offset));
-  if (query.state) s.bind(3, *query.state);
-  std::vector<ExperimentRecord> out;
-  while (s.step()) out.push_back(read_experiment(s));
-  return out;
+  return read_page(impl_->db, "SELECT id, state, request, result, created_at, finished_at FROM experiments",
+                   query, read_experiment);
 }
 
 std::int64_t Store::count_experiments(const std::optional<std::string>& state) {
   std::lock_guard lock(impl_->mutex);
-  Statement s(impl_->db, state ? "SELECT COUNT(*) FROM experiments WHERE state = ?1"
-                               : "SELECT COUNT(*) FROM experiments");
-  if (state) s.bind(1, *state);
-  s.step();
-  return s.integer(0);
+  return count_rows(impl_->db, "experiments", state);
 }
 
 bool Store::delete_task(std::int64_t id) {
