@@ -324,11 +324,13 @@ CarryService::CancelOutcome CarryService::cancel(std::int64_t id) {
   std::int64_t experiment_id = 0;
   {
     std::lock_guard lock(mutex_);
+    const auto task = store_.task(id);
     if (auto it = running_.find(id); it != running_.end()) {
+      // Finished already, and its worker has not let go of it yet.
+      if (task && is_finished_state(task->state)) return CancelOutcome::already_finished;
       it->second->store(true);
       return CancelOutcome::requested;
     }
-    const auto task = store_.task(id);
     if (!task) return CancelOutcome::not_found;
     if (is_finished_state(task->state)) return CancelOutcome::already_finished;
     // Queued: the worker that takes it will find it no longer queued.

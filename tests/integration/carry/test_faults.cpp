@@ -89,21 +89,27 @@ TEST(Faults, KillDuringAnExperimentKeepsFinishedTrialsAndResumesWithTheSameResul
   if (e.at("table").is_object()) {
     EXPECT_TRUE(e.at("table").at("success_rate").is_null()) << e.at("table").dump();
   }
+  int interrupted = 0;
   for (const json& t : e.at("trials")) {
     const json task =
         request(server.port(), "GET", "/api/tasks/" + std::to_string(t.at("id").get<int>())).json();
     if (const auto it = finished_before.find(t.at("id")); it != finished_before.end()) {
       EXPECT_EQ(task.at("state"), it->second.at("state")) << "a finished trial was lost";
       EXPECT_EQ(task.at("result"), it->second.at("result"));
+    } else if (task.at("state") == "failed" &&
+               task.at("error").get<std::string>().find("server stopped") != std::string::npos) {
+      ++interrupted;
     } else {
-      EXPECT_EQ(task.at("state"), "failed");
-      EXPECT_NE(task.at("error").get<std::string>().find("server stopped"), std::string::npos) << task.dump();
+      // Finished between the look above and the kill: kept with its result.
+      EXPECT_TRUE(task.at("state") == "succeeded" || task.at("state") == "failed") << task.dump();
+      EXPECT_TRUE(task.at("result").is_object()) << task.dump();
     }
   }
+  EXPECT_EQ(e.at("interrupted").get<int>(), interrupted);
   EXPECT_EQ(request(server.port(), "POST", "/api/experiments/999/resume").status, 404);
   const Reply resumed = request(server.port(), "POST", target + "/resume");
   ASSERT_EQ(resumed.status, 200) << resumed.body;
-  EXPECT_EQ(resumed.json().at("requeued").get<int>(), 4 - static_cast<int>(finished_before.size()));
+  EXPECT_EQ(resumed.json().at("requeued").get<int>(), interrupted);
   e = wait_experiment(server.port(), id);
   ASSERT_EQ(e.at("state"), "succeeded") << e.dump();
   EXPECT_TRUE(e.at("complete").get<bool>());
