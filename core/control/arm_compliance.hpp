@@ -84,9 +84,7 @@ struct ArmComplianceParams {
   // Near the grasp posture the arm is close to stretched, so the servos' damping, seen at
   // the hand through J+, resists a push in x far more than the pull-back spring does.
   // 0.8 halves the resistance (test_compliance_world) but leaves the hands' drift lightly
-  // damped. Off so far; on the varied population 0.8 measured better (README, "Partners,
-  // rooms and tables the robot has not seen"): the next setting to adopt, with the
-  // population benchmarks re-run.
+  // damped. Off by default and in the carry (carry_arm_params() says why).
   double compliant_damping_compensation = 0.0;
   double joint_torque_floor_nm = 0.1;  // every servo keeps at least this limit [N m]
   // Load holding: the measured servo loads are explained by a hand wrench

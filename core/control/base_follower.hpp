@@ -6,6 +6,7 @@
 // proportional to them beyond a dead range, limited in speed and acceleration.
 
 #include <Eigen/Geometry>
+#include <limits>
 
 #include "core/devices/devices.hpp"
 
@@ -24,10 +25,21 @@ struct BaseFollowerParams {
   // the dead range. With margin 0 a step settles without overshoot, but following a walking
   // human at v needs e = v^2 / (2 a) (11 cm at 0.33 m/s), more than the arms comply; a
   // margin lets the arms' compliance absorb the overshoot when the human stops.
-  double brake_margin_m = 0.0;        // [m]
-  double brake_margin_rad = 0.0;      // [rad]
-  double max_speed_m_s = 0.6;         // RobotModel.base.max_speed_m_s
-  double max_accel_m_s2 = 0.5;        // RobotModel.base.max_accel_m_s2
+  double brake_margin_m = 0.0;    // [m]
+  double brake_margin_rad = 0.0;  // [rad]
+  // Closing-speed caps. The base closes in on hands that have stopped (a partner who stops
+  // or turns faster than the base can brake) at up to sqrt(2 a (e + margin)); the arms'
+  // servo damping turns that relative speed into a pull on the table, and so on the
+  // partner. With hand_velocity_filter_s > 0 the follower estimates the hands' velocity
+  // (its previous command plus the low-passed rate of change of the displacement, base
+  // frame) and, while the displacement shrinks, never drives faster than the hands' speed
+  // toward the reference plus the cap: it keeps (and catches up with) a walking partner's
+  // pace and re-centres slowly on a standing one.
+  double hand_velocity_filter_s = 0.0;  // low-pass time constant [s]; 0: no estimate, no caps
+  double max_closing_speed_m_s = std::numeric_limits<double>::infinity();   // [m/s], relative
+  double max_closing_rate_rad_s = std::numeric_limits<double>::infinity();  // [rad/s], relative
+  double max_speed_m_s = 0.6;                                               // RobotModel.base.max_speed_m_s
+  double max_accel_m_s2 = 0.5;                                              // RobotModel.base.max_accel_m_s2
   double max_yaw_rate_rad_s = 1.0;    // RobotModel.base.max_yaw_rate_rad_s
   double max_yaw_accel_rad_s2 = 1.0;  // RobotModel.base.max_yaw_accel_rad_s2
 };
@@ -49,7 +61,7 @@ class BaseFollower {
   bool has_reference() const { return has_reference_; }
   // Forgets the reference; the following updates brake to a stop at the acceleration
   // limit.
-  void clear_reference() { has_reference_ = false; }
+  void clear_reference();
   // Forgets the reference and the current command: the next update starts from rest
   // (for an emergency stop, when the base has been stopped by other means).
   void reset();
@@ -68,6 +80,12 @@ class BaseFollower {
   Eigen::Vector2d reference_mid_ = Eigen::Vector2d::Zero();
   double reference_angle_rad_ = 0;
   BaseTwist command_;
+  // Closing-speed caps: the previous displacement and its filtered rate of change.
+  bool has_previous_ = false;
+  Eigen::Vector2d previous_m_ = Eigen::Vector2d::Zero();
+  double previous_rad_ = 0;
+  Eigen::Vector2d rate_m_s_ = Eigen::Vector2d::Zero();
+  double rate_rad_s_ = 0;
 };
 
 }  // namespace cocarry

@@ -16,7 +16,9 @@ namespace cocarry {
 // The arm compliance here maps goals with GoalMapping::task_stiffness (not the IK-literal
 // default of ArmComplianceParams): in the simulated carry the table's weight, held in z,
 // otherwise pushes the hands backward along the compliant x and the base drives away
-// from the human.
+// from the human. The servos' damping stays uncompensated: 0.8 cut the peak forces further
+// on the varied population but made a carry resumed after the human held the table too low
+// miss its goal (README, "Partners, rooms and tables the robot has not seen").
 inline ArmComplianceParams carry_arm_params() {
   ArmComplianceParams p;
   p.goal_mapping = GoalMapping::task_stiffness;

@@ -70,11 +70,20 @@ struct GripMonitorParams {
 // and in the grasp posture the arms reach only a few centimetres forward. Chosen on the
 // varied population over generated rooms (margin and gain side by side, README
 // "Partners, rooms and tables the robot has not seen"); a yaw margin made turns slower.
+// The margin makes the base overshoot a partner who stops; the closing caps then let it
+// come back to the hands slowly instead of at braking speed, which pulled the table out of
+// a standing partner's hands. Their size was chosen on the same population (four caps side
+// by side, with and without the arms' damping compensation); the hands' velocity filter
+// smooths the 100 Hz difference over a few cycles, well inside the time a partner takes
+// to stop.
 inline CarryControllerParams carry_control_params() {
   CarryControllerParams params;
   params.base.dead_range_m = 0.002;
   params.base.dead_range_rad = 0.004;
   params.base.brake_margin_m = 0.1;
+  params.base.hand_velocity_filter_s = 0.05;
+  params.base.max_closing_speed_m_s = 0.04;
+  params.base.max_closing_rate_rad_s = 0.1;
   return params;
 }
 

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "core/control/base_follower.hpp"
 
@@ -186,6 +187,87 @@ TEST(BaseFollower, BrakeMarginTradesSpeedForBoundedOvershoot) {
   const StepResponse r = step_response(Eigen::Vector2d(1.0, 0.0), 0.0, 0.01, p);
   std::printf("brake margin 0.05 m: step 1 m overshoot %.3f m\n", r.overshoot_m);
   EXPECT_LT(r.overshoot_m, p.brake_margin_m);
+}
+
+}  // namespace
+}  // namespace cocarry
+
+namespace cocarry {
+namespace {
+
+// Hands led at `speed` along x from rest (the partner walking off), the base a perfect
+// integrator of the commands: the steady displacement and the largest base speed.
+struct LedResponse {
+  double steady_displacement_m = 0;
+  double final_speed_m_s = 0;
+  double max_speed_m_s = 0;
+  double max_return_speed_m_s = 0;  // backwards, after overshooting hands that stopped
+};
+
+LedResponse led_response(const BaseFollowerParams& params, double speed, double stop_at_s = 1e9) {
+  BaseFollower f(params);
+  f.set_reference(kLeft, kRight);
+  const double dt = 0.01;
+  PlanarPose base;
+  double hands_x = 0;
+  LedResponse r;
+  for (int k = 0; k < 1000; ++k) {
+    const double t = k * dt;
+    if (t < stop_at_s) hands_x += speed * dt;
+    const Eigen::Vector3d d(hands_x, 0, 0);
+    const BaseTwist cmd = f.update(in_base(kLeft + d, base), in_base(kRight + d, base), dt);
+    base.x += cmd.vx_m_s * dt;
+    r.max_speed_m_s = std::max(r.max_speed_m_s, cmd.vx_m_s);
+    r.max_return_speed_m_s = std::max(r.max_return_speed_m_s, -cmd.vx_m_s);
+    r.steady_displacement_m = hands_x - base.x;
+    r.final_speed_m_s = cmd.vx_m_s;
+  }
+  return r;
+}
+
+TEST(BaseFollower, ClosingSpeedCapKeepsAWalkingPartnersPace) {
+  BaseFollowerParams plain, capped;
+  plain.brake_margin_m = capped.brake_margin_m = 0.1;
+  capped.hand_velocity_filter_s = 0.05;
+  capped.max_closing_speed_m_s = 0.05;
+  // Relative to hands walking off at 0.35 m/s the cap leaves the pace and the displacement
+  // as they are without it.
+  const LedResponse a = led_response(plain, 0.35), b = led_response(capped, 0.35);
+  EXPECT_NEAR(b.final_speed_m_s, 0.35, 1e-3);
+  EXPECT_NEAR(b.steady_displacement_m, a.steady_displacement_m, 1e-3);
+}
+
+TEST(BaseFollower, ClosingSpeedOnStoppedHandsIsCapped) {
+  BaseFollowerParams p;
+  p.brake_margin_m = 0.1;  // as the carry's: the base overshoots hands that stop
+  p.hand_velocity_filter_s = 0.05;
+  p.max_closing_speed_m_s = 0.1;
+  // A step: hands displaced 0.3 m and held there; the base closes in and settles.
+  const StepResponse step = step_response(Eigen::Vector2d(0.3, 0.0), 0.0, 0.01, p);
+  EXPECT_LT(step.final_error_m, p.dead_range_m + 0.005);
+  EXPECT_EQ(step.direction_changes, 0);
+  BaseFollowerParams uncapped = p;
+  uncapped.max_closing_speed_m_s = std::numeric_limits<double>::infinity();
+  // Led at 0.3 m/s and stopped after 2 s: the base overshoots (it brakes at 0.5 m/s^2) and
+  // comes back to the stopped hands at no more than the cap, plus what the hands' velocity
+  // filter lags behind a base braking at its limit (a * filter time constant, and a cycle).
+  const LedResponse capped = led_response(p, 0.3, 2.0), free = led_response(uncapped, 0.3, 2.0);
+  EXPECT_GT(capped.max_return_speed_m_s, 0.0) << "the base overshot";
+  EXPECT_LE(capped.max_return_speed_m_s, 0.1 + 0.5 * (0.05 + 0.01) + 1e-9);
+  EXPECT_GT(free.max_return_speed_m_s, 0.15);
+  EXPECT_LT(std::abs(capped.steady_displacement_m), p.dead_range_m + 0.005);
+}
+
+TEST(BaseFollower, MovingTargetParamsAreChecked) {
+  BaseFollowerParams p;
+  p.hand_velocity_filter_s = -0.1;
+  EXPECT_THROW(BaseFollower{p}, std::invalid_argument);
+  p = {};
+  p.max_closing_speed_m_s = 0;
+  EXPECT_THROW(BaseFollower{p}, std::invalid_argument);
+  p = {};
+  p.max_closing_rate_rad_s = -1;
+  EXPECT_THROW(BaseFollower{p}, std::invalid_argument);
 }
 
 }  // namespace
